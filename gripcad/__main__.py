@@ -1,0 +1,5 @@
+"""`python -m gripcad` runs the CLI."""
+
+from gripcad.cli import main
+
+raise SystemExit(main())
