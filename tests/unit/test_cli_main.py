@@ -1,0 +1,53 @@
+"""The CLI dispatcher: instant help, version, exit codes, no heavy imports."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+from gripcad import __version__
+from gripcad.cli import SUBCOMMANDS, build_parser, main
+
+HEAVY = ("cadquery", "OCP", "fcl", "manifold3d", "matplotlib", "numba", "trimesh", "scipy", "distributed")
+
+
+def test_version(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["--version"])
+    assert exc.value.code == 0
+    assert capsys.readouterr().out.strip() == f"gripcad {__version__}"
+
+
+def test_no_command_is_a_usage_error(capsys):
+    assert main([]) == 2
+
+
+def test_every_present_subcommand_has_help(capsys):
+    parser = build_parser()
+    names = set(parser._subparsers._group_actions[0].choices)  # noqa: SLF001 - argparse has no public API
+    assert names <= set(SUBCOMMANDS)
+    for name in names:
+        with pytest.raises(SystemExit) as exc:
+            main([name, "--help"])
+        assert exc.value.code == 0
+
+
+def test_help_imports_no_heavy_module():
+    """`gripcad --help` and every `gripcad <cmd> --help` must not import a CAD kernel, fcl or plotting."""
+    code = (
+        "import sys\n"
+        "from gripcad.cli import main, build_parser\n"
+        "names = list(build_parser()._subparsers._group_actions[0].choices)\n"
+        "for argv in [['--help']] + [[n, '--help'] for n in names]:\n"
+        "    try:\n"
+        "        main(argv)\n"
+        "    except SystemExit:\n"
+        "        pass\n"
+        f"heavy = [m for m in {HEAVY!r} if m in sys.modules]\n"
+        "sys.stderr.write(repr(heavy))\n"
+        "sys.exit(1 if heavy else 0)\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, f"heavy modules imported by --help: {proc.stderr[-500:]}"
