@@ -1,0 +1,272 @@
+"""Evaluate one design vector: quantise, build, check feasibility, score grasps -> :class:`CandidateResult`.
+
+A *problem* is a small picklable object that is shipped to every worker once (process-pool initializer
+or Dask ``scatter(broadcast=True)``) and then evaluates quantised design vectors there. It must provide::
+
+    names: tuple[str, ...]                  # design variable names (params-file keys)
+    bounds: tuple[tuple[float, float], ...] # in the variables' units (mm, rad)
+    quanta: tuple[float, ...]               # quantisation step per variable (print resolution)
+    object_names: tuple[str, ...]
+    metric: str                             # "gravity" | "ferrari-canny"
+    def evaluate(self, xq: np.ndarray) -> CandidateResult    # never raises for in-bounds xq
+    def fingerprint(self) -> dict            # JSON-able; a checkpoint only resumes a matching problem
+
+:class:`DesignProblem` is the real pipeline. Each collaborator is called through ONE adapter function
+below (``_load_template``, ``_kinematics``, ``_feasibility``, ``_build_meshes``, ``_grasp_score``), so a
+change in another module's API is absorbed in one place.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gripcad.errors import FailureReason
+from gripcad.optimise import objective as obj_mod
+
+#: Default print resolution [mm]: design lengths are rounded to it before anything is built.
+PRINT_RESOLUTION_MM = 0.1
+#: Quantum of angular design variables [rad] (0.1 deg).
+ANGLE_QUANTUM_RAD = math.radians(0.1)
+
+
+@dataclass(frozen=True)
+class Timings:
+    """Seconds spent per stage for one candidate (0 when a stage was skipped)."""
+
+    build_s: float = 0.0  # CAD solids + tessellation
+    checks_s: float = 0.0  # feasibility checks (kinematics, interference, printability)
+    closing_s: float = 0.0  # grasp closing on the true meshes
+    metric_s: float = 0.0  # grasp metric (gravity QP / Ferrari-Canny hull)
+    total_s: float = 0.0  # wall time of the whole evaluation (>= sum of the stages)
+
+    def to_json(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+@dataclass(frozen=True)
+class CandidateResult:
+    """The outcome of one quantised candidate. ``objective`` is what DE minimises (finite always)."""
+
+    x: tuple[float, ...]  # quantised design vector, in the variables' units
+    names: tuple[str, ...]  # design variable names, same order as x
+    objective: float
+    feasible: bool
+    penalty: float  # 0 iff feasible
+    reason: FailureReason
+    message: str = ""
+    scores: tuple[tuple[str, float], ...] = ()  # (object name, Q) for a feasible candidate; () otherwise
+    top_k: tuple[tuple[str, float], ...] = ()  # (object name, mean of the top-k Q) when available
+    timings: Timings = field(default_factory=Timings)
+
+    def to_json(self) -> dict:
+        return {
+            "params": {n: v for n, v in zip(self.names, self.x, strict=True)},
+            "objective": self.objective,
+            "feasible": self.feasible,
+            "penalty": self.penalty,
+            "reason": self.reason.value,
+            "message": self.message,
+            "scores": {n: q for n, q in self.scores},
+            "top_k": {n: q for n, q in self.top_k},
+            "timings": self.timings.to_json(),
+        }
+
+    @classmethod
+    def from_json(cls, d: dict) -> CandidateResult:
+        """Inverse of :meth:`to_json` (checkpoints carry the driver's cache this way)."""
+        names = tuple(d["params"])
+        return cls(x=tuple(float(d["params"][n]) for n in names), names=names, objective=float(d["objective"]),
+                   feasible=bool(d["feasible"]), penalty=float(d["penalty"]), reason=FailureReason(d["reason"]),
+                   message=str(d.get("message", "")), scores=tuple((k, float(v)) for k, v in d["scores"].items()),
+                   top_k=tuple((k, float(v)) for k, v in d["top_k"].items()), timings=Timings(**d["timings"]))
+
+
+def quantise(x, quanta, bounds) -> np.ndarray:
+    """Round ``x`` (n,) to multiples of ``quanta`` (n,), then clip into ``bounds`` ((n, 2)); float64."""
+    x = np.asarray(x, dtype=np.float64)
+    q = np.asarray(quanta, dtype=np.float64)
+    b = np.asarray(bounds, dtype=np.float64)
+    # round half away from zero on the integer grid; the 1e-9 guards values like 12.35 stored as 12.349999
+    k = np.round(x / q + np.copysign(1e-9, x))
+    xq = np.clip(k * q, b[:, 0], b[:, 1])
+    # re-round to 12 decimals so 0.1-multiples print and compare cleanly (0.30000000000000004 -> 0.3)
+    return np.round(xq, 12)
+
+
+def quanta_for_units(units, resolution_mm: float = PRINT_RESOLUTION_MM) -> tuple[float, ...]:
+    """One quantum per design variable from its unit: mm -> print resolution, rad -> 0.1 deg, else 1e-3."""
+    out = []
+    for u in units:
+        out.append(resolution_mm if u == "mm" else ANGLE_QUANTUM_RAD if u == "rad" else 1e-3)
+    return tuple(out)
+
+
+# --------------------------------------------------------------------------------------------------
+# The real pipeline: template -> kinematics -> feasibility -> meshes -> grasp quality per object.
+# --------------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class GraspSettings:
+    """What the grasp scorer is asked for (shipped with the problem)."""
+
+    metric: str = "gravity"
+    n_grasps: int = 500  # sampled grasps per object (the paper's 500)
+    top_k: int = 5  # Q = mean of the top-k grasps (the paper's 5)
+    seed: int = 0  # grasp sampling seed (common random numbers across designs)
+
+
+def _load_template(name: str):
+    """Adapter: the template module (templates engineer)."""
+    from gripcad.templates import load_template
+
+    return load_template(name)
+
+
+def _kinematics(template, params):
+    """Adapter: the template's pure-numpy kinematics (cheap check before any CAD)."""
+    return template.kinematics(params)
+
+
+def _feasibility(template, params):
+    """Adapter: the feasibility engineer's checks -> FeasibilityReport(feasible, penalty, reason, ...)."""
+    from gripcad import feasibility
+
+    return feasibility.evaluate(template, params)
+
+
+def _build_meshes(template, params):
+    """Adapter: CAD build + tessellation -> (BuildResult, dict[str, PartMesh])."""
+    from gripcad import cad
+
+    build = template.build(params, fidelity="optimiser")
+    if not build.ok:
+        return build, {}
+    return build, cad.mesh_parts(build, "optimiser")
+
+
+def _grasp_score(kin, meshes, grasp_object, settings: GraspSettings):
+    """Adapter: the grasp engineer's per-object quality -> (best Q, top-k Q, closing_s, metric_s)."""
+    from gripcad.grasp import quality
+
+    cfg_cls = getattr(quality, "QualityConfig", None) or quality.GraspConfig
+    cfg = cfg_cls(metric=settings.metric, n_grasps=settings.n_grasps, top_k=settings.top_k, seed=settings.seed)
+    score = quality.evaluate_design(kin, meshes, grasp_object, cfg)
+    t = getattr(score, "timings", None)
+    closing_s = float(getattr(t, "closing_s", 0.0)) if t is not None else 0.0
+    metric_s = float(getattr(t, "metric_s", 0.0)) if t is not None else 0.0
+    return float(score.best), float(score.top_k), closing_s, metric_s
+
+
+@dataclass
+class DesignProblem:
+    """The real design problem; picklable (objects travel with it, loaded once in the driver).
+
+    ``objects`` are :class:`gripcad.objects.GraspObject`; ``mode`` is "symmetric" | "asymmetric".
+    The objective per object is the top-k mean Q (the paper's choice for its noisy best score).
+    """
+
+    template_name: str
+    mode: str
+    objects: tuple  # tuple[GraspObject, ...]
+    grasp: GraspSettings
+    resolution_mm: float = PRINT_RESOLUTION_MM
+    names: tuple[str, ...] = ()
+    bounds: tuple[tuple[float, float], ...] = ()
+    quanta: tuple[float, ...] = ()
+    _template: object = field(default=None, repr=False, compare=False)
+
+    def __post_init__(self):
+        from gripcad import params as params_mod
+
+        tpl = self.template
+        self.names = tuple(tpl.DESIGN_VARIABLES[self.mode])
+        self.bounds = tuple((float(a), float(b)) for a, b in tpl.design_bounds(self.mode))
+        units = []
+        for n in self.names:
+            target = tpl.ALIASES.get(n, (n,))[0]
+            units.append(params_mod.info(tpl.Params, target).unit)
+        self.quanta = quanta_for_units(units, self.resolution_mm)
+
+    def __getstate__(self):
+        d = dict(self.__dict__)
+        d["_template"] = None  # the module is re-imported on the worker
+        return d
+
+    @property
+    def template(self):
+        if self._template is None:
+            self._template = _load_template(self.template_name)
+        return self._template
+
+    @property
+    def object_names(self) -> tuple[str, ...]:
+        return tuple(o.name for o in self.objects)
+
+    @property
+    def metric(self) -> str:
+        return self.grasp.metric
+
+    def baseline_vector(self) -> np.ndarray:
+        tpl = self.template
+        return np.asarray(tpl.design_vector(tpl.PRESETS["baseline"], self.mode), dtype=np.float64)
+
+    def params_for(self, xq):
+        tpl = self.template
+        return tpl.params_from_vector([float(v) for v in xq], self.mode, tpl.PRESETS["baseline"])
+
+    def fingerprint(self) -> dict:
+        return {
+            "template": self.template_name,
+            "mode": self.mode,
+            "objects": [{"name": o.name, "key": o.key} for o in self.objects],
+            "grasp": dataclasses.asdict(self.grasp),
+            "resolution_mm": self.resolution_mm,
+            "names": list(self.names),
+            "bounds": [list(b) for b in self.bounds],
+        }
+
+    def evaluate(self, xq) -> CandidateResult:
+        """Evaluate one quantised vector; infeasible outcomes are values, never exceptions."""
+        t0 = time.perf_counter()
+        xq = tuple(float(v) for v in xq)
+        tpl = self.template
+        base = dict(x=xq, names=self.names)
+
+        def fail(reason, penalty, message, **t):
+            p = obj_mod.clip_penalty(penalty) if penalty > 0 else 1.0
+            return CandidateResult(**base, objective=obj_mod.infeasible_objective(p), feasible=False, penalty=p,
+                                   reason=reason, message=message,
+                                   timings=Timings(total_s=time.perf_counter() - t0, **t))
+
+        params = self.params_for(xq)
+        tc = time.perf_counter()
+        kin = _kinematics(tpl, params)
+        if not kin.ok:
+            return fail(kin.reason, obj_mod.PENALTY_CAP / 10, kin.message, checks_s=time.perf_counter() - tc)
+        report = _feasibility(tpl, params)
+        checks_s = time.perf_counter() - tc
+        if not report.feasible:
+            return fail(report.reason, float(report.penalty), getattr(report, "message", ""), checks_s=checks_s)
+        tb = time.perf_counter()
+        build, meshes = _build_meshes(tpl, params)
+        build_s = time.perf_counter() - tb
+        if not build.ok:
+            return fail(build.reason, obj_mod.PENALTY_CAP / 10, build.message, checks_s=checks_s, build_s=build_s)
+        scores, tops, closing_s, metric_s = [], [], 0.0, 0.0
+        for o in self.objects:
+            best, top, cs, ms = _grasp_score(kin, meshes, o, self.grasp)
+            scores.append((o.name, best))
+            tops.append((o.name, top))
+            closing_s += cs
+            metric_s += ms
+        value = obj_mod.feasible_objective([q for _, q in tops], self.metric)
+        return CandidateResult(**base, objective=value, feasible=True, penalty=0.0, reason=FailureReason.NONE,
+                               scores=tuple(scores), top_k=tuple(tops),
+                               timings=Timings(build_s=build_s, checks_s=checks_s, closing_s=closing_s,
+                                               metric_s=metric_s, total_s=time.perf_counter() - t0))

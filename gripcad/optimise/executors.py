@@ -1,0 +1,128 @@
+"""Where candidates are evaluated: in-process, a local process pool, or an existing Dask cluster.
+
+Every executor has ``map(xs) -> list[CandidateResult]`` (order preserved) and ``close()``; the problem is
+given once at construction and shipped to each worker once:
+
+* :class:`SerialExecutor` - this process (``--workers 1``).
+* :class:`PoolExecutor` - ``concurrent.futures.ProcessPoolExecutor``; the problem travels in the worker
+  initializer (once per worker process). Workers ignore SIGINT so Ctrl-C reaches only the driver.
+* :class:`DaskExecutor` - ``distributed.Client(address)``; the problem is ``scatter(broadcast=True)``-ed once and
+  each task gets ``retries`` so a lost worker costs a retry, not the run.
+
+Results depend only on the candidate, never on where it ran, so the run is the same for any executor.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+
+import numpy as np
+
+from gripcad.errors import UserError
+from gripcad.optimise.cache import evaluate_cached
+
+#: Seconds to wait for a Dask scheduler before rejecting ``--scheduler`` (before any work starts).
+SCHEDULER_TIMEOUT_S = 5.0
+#: Extra attempts for a task whose worker died (Dask ``retries``).
+DASK_RETRIES = 3
+
+
+class SchedulerError(UserError):
+    """The Dask scheduler cannot be reached."""
+
+
+class SerialExecutor:
+    """Evaluate in this process."""
+
+    workers = 1
+    kind = "serial"
+
+    def __init__(self, problem):
+        self.problem = problem
+
+    def map(self, xs):
+        return [evaluate_cached(self.problem, np.asarray(x)) for x in xs]
+
+    def close(self):
+        pass
+
+
+_WORKER_PROBLEM = None
+
+
+def _pool_init(problem):
+    global _WORKER_PROBLEM
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _WORKER_PROBLEM = problem
+
+
+def _pool_eval(x):
+    return evaluate_cached(_WORKER_PROBLEM, x)
+
+
+class PoolExecutor:
+    """A local process pool over ``workers`` processes (spawned: no fork of a threaded CAD/numba parent)."""
+
+    kind = "pool"
+
+    def __init__(self, problem, workers: int, start_method: str = "spawn"):
+        import concurrent.futures
+        import multiprocessing
+
+        self.workers = int(workers)
+        ctx = multiprocessing.get_context(start_method)
+        self._pool = concurrent.futures.ProcessPoolExecutor(
+            max_workers=self.workers, mp_context=ctx, initializer=_pool_init, initargs=(problem,))
+
+    def map(self, xs):
+        xs = [np.asarray(x) for x in xs]
+        return list(self._pool.map(_pool_eval, xs, chunksize=1))
+
+    def close(self):
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _dask_eval(x, problem):
+    return evaluate_cached(problem, x)
+
+
+class DaskExecutor:
+    """Evaluate on an existing Dask distributed cluster at ``address`` (``tcp://HOST:PORT``) or a Client."""
+
+    kind = "dask"
+
+    def __init__(self, problem, address, *, timeout_s: float = SCHEDULER_TIMEOUT_S, retries: int = DASK_RETRIES):
+        try:
+            from distributed import Client
+        except ImportError:
+            raise SchedulerError("--scheduler needs dask distributed: pip install 'gripcad[distributed]'") from None
+        self.retries = int(retries)
+        if isinstance(address, Client):
+            self.client, self._own = address, False
+        else:
+            try:
+                self.client = Client(address, timeout=timeout_s, set_as_default=False)
+            except (OSError, TimeoutError, ValueError) as exc:
+                raise SchedulerError(f"cannot reach the Dask scheduler at {address} within {timeout_s:g} s "
+                                     f"({type(exc).__name__}); start it or fix --scheduler") from None
+            self._own = True
+        self.workers = max(1, sum(self.client.nthreads().values()))
+        self._problem = self.client.scatter(problem, broadcast=True, hash=False)
+
+    def map(self, xs):
+        xs = [np.asarray(x) for x in xs]
+        futs = self.client.map(_dask_eval, xs, problem=self._problem, pure=False, retries=self.retries)
+        return self.client.gather(futs)
+
+    def close(self):
+        if self._own:
+            self.client.close()
+
+
+def make_executor(problem, *, workers: int | None = None, scheduler: str | None = None):
+    """``--scheduler`` wins; else ``--workers`` (default: all cores); 1 means in-process."""
+    if scheduler:
+        return DaskExecutor(problem, scheduler)
+    n = workers if workers else (os.cpu_count() or 1)
+    return SerialExecutor(problem) if n == 1 else PoolExecutor(problem, n)

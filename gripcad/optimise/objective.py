@@ -1,0 +1,78 @@
+"""The objective: the ONLY place where the sign of a grasp metric and the feasibility penalty are combined.
+
+DE minimises. For a candidate with per-object qualities ``Q_o``:
+
+* feasible, ``metric="gravity"``: ``sum_o Q_o``. Q is the total normal force [N] needed to hold the object
+  (the paper's Table I); lower is better, so it is minimised as is.
+* feasible, ``metric="ferrari-canny"``: ``-sum_o Q_o``. Q is the L1 epsilon quality (>= 0, higher is better),
+  so its negative is minimised.
+* infeasible (any metric): ``INFEASIBLE_BASE + penalty``. The penalty is the feasibility engineer's graded,
+  finite, non-negative violation; it lets DE walk an infeasible population towards feasibility.
+
+Why the constants have their values: a feasible score is clipped into ``[-FEASIBLE_CAP, FEASIBLE_CAP]``
+(1e5 N is four orders above any realistic grip force and also above the grasp module's finite
+``CANNOT_HOLD`` score for a handful of objects), and ``INFEASIBLE_BASE`` (1e6) is above that cap, so every
+infeasible candidate ranks strictly worse than every feasible one. The penalty is clipped to
+``PENALTY_CAP`` so the energy is always finite (an ``inf`` energy disables scipy's convergence test).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+#: Objective of an infeasible candidate before its penalty is added; above any feasible objective.
+INFEASIBLE_BASE = 1.0e6
+#: Feasible objectives are clipped to +/- this (in the metric's unit, N for gravity).
+FEASIBLE_CAP = 1.0e5
+#: Penalties are clipped to [0, PENALTY_CAP]; a non-finite penalty becomes PENALTY_CAP.
+PENALTY_CAP = 1.0e6
+
+METRICS = ("gravity", "ferrari-canny")
+#: +1: lower Q is better (minimise Q); -1: higher Q is better (minimise -Q).
+METRIC_SIGN = {"gravity": 1.0, "ferrari-canny": -1.0}
+
+
+def clip_penalty(penalty: float) -> float:
+    """A finite penalty in ``[0, PENALTY_CAP]``."""
+    p = float(penalty)
+    if not math.isfinite(p):
+        return PENALTY_CAP
+    return min(max(p, 0.0), PENALTY_CAP)
+
+
+def feasible_objective(scores: Sequence[float], metric: str) -> float:
+    """Signed sum over objects of Q (see module docstring); finite, within +/- FEASIBLE_CAP."""
+    if metric not in METRIC_SIGN:
+        raise ValueError(f"unknown metric {metric!r}; expected one of {METRICS}")
+    total = 0.0
+    for q in scores:
+        q = float(q)
+        # a non-finite Q would be a bug upstream; treat it as the worst feasible value, never as a crash
+        total += q if math.isfinite(q) else METRIC_SIGN[metric] * FEASIBLE_CAP
+    v = METRIC_SIGN[metric] * total
+    return min(max(v, -FEASIBLE_CAP), FEASIBLE_CAP)
+
+
+def infeasible_objective(penalty: float) -> float:
+    """``INFEASIBLE_BASE + penalty`` (penalty clipped); always > any feasible objective."""
+    return INFEASIBLE_BASE + clip_penalty(penalty)
+
+
+def objective(*, feasible: bool, scores: Sequence[float], penalty: float, metric: str) -> float:
+    """The value DE minimises for one candidate. Finite always."""
+    if feasible:
+        return feasible_objective(scores, metric)
+    return infeasible_objective(penalty)
+
+
+def is_feasible_objective(value: float) -> bool:
+    """Whether an objective value came from a feasible candidate."""
+    return float(value) < INFEASIBLE_BASE
+
+
+def quality_from_objective(value: float, metric: str) -> float:
+    """The (unsigned) summed Q behind a feasible objective, for reports (NaN for an infeasible one)."""
+    if not is_feasible_objective(value):
+        return math.nan
+    return METRIC_SIGN[metric] * float(value)

@@ -1,0 +1,205 @@
+"""Differential evolution over a design problem, one generation at a time, checkpointed after each.
+
+This is scipy's own ``DifferentialEvolutionSolver`` (the engine behind ``scipy.optimize.differential_evolution``)
+driven with ``next(solver)`` instead of ``solve()``, so that the full state can be saved between generations
+(:mod:`gripcad.optimise.checkpoint`). With ``polish=False`` and ``updating='deferred'`` the result is the same as
+``differential_evolution(..., workers=<map>)`` with the same settings (a test proves it).
+
+Energies come from a batched map (``workers=``): the trial population is quantised to print resolution,
+looked up in the driver's :class:`CandidateCache`, and only unseen candidates go to the executor. Candidate
+outcomes do not depend on where or in which order they ran, so any number of workers, or Dask, gives the
+same run for the same seed.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from gripcad.optimise import checkpoint as ckpt
+from gripcad.optimise import objective as obj_mod
+from gripcad.optimise.cache import CandidateCache
+from gripcad.optimise.candidate import CandidateResult, quantise
+
+
+@dataclass(frozen=True)
+class DEConfig:
+    """DE settings; defaults are the paper's (maxiter 175, popsize 15, CR 0.7, dithered F in [0.5, 1])."""
+
+    maxiter: int = 175  # generations
+    popsize: int = 15  # population = popsize * n_design_variables
+    recombination: float = 0.7
+    mutation: tuple[float, float] = (0.5, 1.0)
+    tol: float = 0.01  # scipy's relative convergence tolerance (its default)
+    seed: int = 0
+    strategy: str = "best1bin"
+    init: str = "latinhypercube"
+
+    def to_json(self) -> dict:
+        d = asdict(self)
+        d["mutation"] = list(self.mutation)
+        return d
+
+
+@dataclass(frozen=True)
+class GenerationStats:
+    """What one generation did. ``generation`` counts completed generations (1-based)."""
+
+    generation: int
+    best_objective: float
+    best_x: tuple[float, ...]
+    feasible_fraction: float  # of the current population
+    n_new: int  # candidates evaluated (not from the cache) in this generation
+    n_evaluated: int  # cumulative unique candidates evaluated
+    elapsed_s: float  # cumulative wall time of the run (over resumes)
+    evals_per_s: float  # n_new / wall time of this generation
+
+    def to_json(self) -> dict:
+        d = asdict(self)
+        d["best_x"] = list(self.best_x)
+        return d
+
+    @classmethod
+    def from_json(cls, d: dict) -> GenerationStats:
+        return cls(**{**d, "best_x": tuple(d["best_x"])})
+
+
+@dataclass(frozen=True)
+class DEResult:
+    """The outcome of a (possibly resumed) run."""
+
+    best: CandidateResult
+    generations: int
+    nfev: int  # scipy's count of energies requested (cache hits included)
+    n_evaluated: int  # unique candidates actually evaluated
+    converged: bool
+    stats: tuple[GenerationStats, ...]
+    reasons: dict[str, int]  # FailureReason value -> count over unique candidates
+    elapsed_s: float
+    population: np.ndarray  # (np, n) final population, design units, quantised
+    population_energies: np.ndarray  # (np,)
+
+
+def _never_called(x):  # pragma: no cover - the batched map below computes the energies
+    raise RuntimeError("energies are computed by the batched evaluator")
+
+
+class BatchEvaluator:
+    """The map-like handed to scipy as ``workers``: quantise, dedupe, cache, evaluate, record."""
+
+    def __init__(self, problem, executor, cache: CandidateCache, history=None):
+        self.problem = problem
+        self.executor = executor
+        self.cache = cache
+        self.history = history
+        self.generation = 0  # the generation being computed (1-based); its initial population is labelled 0
+        self.init_pending = False
+        self.n_new = 0
+
+    def __call__(self, func, iterable):
+        xs = [quantise(x, self.problem.quanta, self.problem.bounds) for x in iterable]
+        todo, seen = [], set()
+        for x in xs:
+            k = self.cache.key(x)
+            if k not in seen and x not in self.cache:
+                seen.add(k)
+                todo.append(x)
+        results = self.executor.map(todo) if todo else []
+        self.cache.merge(results)
+        if self.history is not None and results:
+            self.history.write(0 if self.init_pending else self.generation, results)
+        self.init_pending = False
+        self.n_new = len(results)
+        out = []
+        for x in xs:
+            r = self.cache.get(x)
+            out.append(r.objective)
+        return out
+
+
+def make_solver(problem, config: DEConfig, evaluator, x0=None):
+    """A fresh scipy solver for ``problem``; the same arguments always build the same initial state."""
+    from scipy.optimize._differentialevolution import DifferentialEvolutionSolver
+
+    return DifferentialEvolutionSolver(
+        _never_called, [tuple(b) for b in problem.bounds], strategy=config.strategy, maxiter=config.maxiter,
+        popsize=config.popsize, tol=config.tol, mutation=tuple(config.mutation),
+        recombination=config.recombination, rng=np.random.default_rng(config.seed), polish=False,
+        init=config.init, updating="deferred", workers=evaluator,
+        x0=None if x0 is None else np.asarray(x0, dtype=np.float64))
+
+
+def fingerprint(problem, config: DEConfig, x0=None) -> dict:
+    """Everything that decides the run's result (a checkpoint only resumes a matching one)."""
+    return {"problem": problem.fingerprint(), "de": config.to_json(),
+            "x0": None if x0 is None else [float(v) for v in x0]}
+
+
+def run_de(problem, executor, config: DEConfig, *, x0=None, checkpoint_path=None, history=None, progress=None,
+           resume: ckpt.Checkpoint | None = None, stop_after: int | None = None) -> DEResult:
+    """Run (or continue) DE; checkpoint after every generation when ``checkpoint_path`` is given.
+
+    ``stop_after``: return after that many completed generations (tests; the checkpoint is as after Ctrl-C).
+    A KeyboardInterrupt propagates; the last checkpoint on disk is then the last completed generation.
+    """
+    fp = fingerprint(problem, config, x0)
+    cache = CandidateCache(problem.quanta)
+    stats: list[GenerationStats] = []
+    start_gen, converged, elapsed0 = 0, False, 0.0
+    if resume is not None:
+        ckpt.check_matches(resume, fp)
+        cache.merge(CandidateResult.from_json(d) for d in resume.cache)
+        stats = [GenerationStats.from_json(d) for d in resume.generations]
+        start_gen, converged, elapsed0 = resume.generation, resume.converged, resume.elapsed_s
+    evaluator = BatchEvaluator(problem, executor, cache, history)
+    solver = make_solver(problem, config, evaluator, x0)
+    if resume is not None:
+        ckpt.restore(solver, resume)
+    t_start = time.perf_counter()
+
+    def save(gen):
+        if checkpoint_path is not None:
+            ckpt.save(checkpoint_path, ckpt.capture(
+                solver, fingerprint=fp, generation=gen, converged=converged,
+                generations=[s.to_json() for s in stats], cache=[r.to_json() for r in cache.values()],
+                elapsed_s=elapsed0 + time.perf_counter() - t_start))
+
+    if resume is None or resume.population is None:
+        save(0)  # a not-yet-started run can be resumed too (it simply starts)
+    gen = start_gen
+    while not converged and gen < config.maxiter and (stop_after is None or gen < stop_after):
+        evaluator.generation = gen + 1
+        evaluator.init_pending = bool(np.all(np.isinf(solver.population_energies)))
+        tg = time.perf_counter()
+        before = len(cache)
+        try:
+            next(solver)
+        except StopIteration:  # maxfun reached (not used by default)
+            converged = True
+            break
+        gen += 1
+        converged = bool(solver.converged())
+        dt = time.perf_counter() - tg
+        n_new = len(cache) - before
+        energies = solver.population_energies
+        best_x = quantise(solver.x, problem.quanta, problem.bounds)
+        stats.append(GenerationStats(
+            generation=gen, best_objective=float(energies[0]), best_x=tuple(float(v) for v in best_x),
+            feasible_fraction=float(np.mean(energies < obj_mod.INFEASIBLE_BASE)), n_new=n_new,
+            n_evaluated=len(cache), elapsed_s=elapsed0 + time.perf_counter() - t_start,
+            evals_per_s=n_new / dt if dt > 0 else 0.0))
+        save(gen)
+        if progress is not None:
+            progress.update(stats[-1])
+    best_x = quantise(solver.x, problem.quanta, problem.bounds)
+    best = cache.get(best_x)
+    pop = np.array([quantise(p, problem.quanta, problem.bounds)
+                    for p in solver._scale_parameters(solver.population)])
+    reasons = Counter(r.reason.value for r in cache.values())
+    return DEResult(best=best, generations=gen, nfev=int(solver._nfev), n_evaluated=len(cache),
+                    converged=converged, stats=tuple(stats), reasons=dict(sorted(reasons.items())),
+                    elapsed_s=elapsed0 + time.perf_counter() - t_start, population=pop,
+                    population_energies=np.array(solver.population_energies))

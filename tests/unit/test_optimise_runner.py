@@ -1,0 +1,160 @@
+"""DE runner: equals scipy's differential_evolution, resumes exactly, and is executor-independent.
+
+Uses a cheap analytic problem (a pure function of the design vector) instead of the CAD pipeline.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+from gripcad.errors import FailureReason
+from gripcad.optimise import checkpoint as ckpt
+from gripcad.optimise import history as hist
+from gripcad.optimise import objective as obj_mod
+from gripcad.optimise.candidate import CandidateResult, quantise
+from gripcad.optimise.executors import DaskExecutor, PoolExecutor, SerialExecutor
+from gripcad.optimise.runner import DEConfig, run_de
+
+
+@dataclass
+class AnalyticProblem:
+    """3 lengths [mm]; infeasible when a + b < 60 mm (graded penalty); a bumpy bowl otherwise."""
+
+    interrupt_after: int | None = None  # raise KeyboardInterrupt on that many evaluations (serial only)
+    names: tuple = ("palm_mm", "proximal_mm", "tip_mm")
+    bounds: tuple = ((5.0, 100.0), (5.0, 100.0), (5.0, 100.0))
+    quanta: tuple = (0.1, 0.1, 0.1)
+    object_names: tuple = ("E1", "F1")
+    metric: str = "gravity"
+    calls: int = 0
+
+    def fingerprint(self):
+        return {"analytic": 1, "objects": list(self.object_names)}
+
+    def evaluate(self, xq) -> CandidateResult:
+        self.calls += 1
+        if self.interrupt_after is not None and self.calls > self.interrupt_after:
+            raise KeyboardInterrupt
+        a, b, c = (float(v) for v in xq)
+        if a + b < 60.0:
+            pen = 60.0 - (a + b)
+            return CandidateResult(x=tuple(xq), names=self.names, objective=obj_mod.infeasible_objective(pen),
+                                   feasible=False, penalty=pen, reason=FailureReason.JAWS_CANNOT_CLOSE)
+        scores = []
+        for i, o in enumerate(self.object_names):
+            q = 1 + ((a - 40) / 30) ** 2 + ((b - 30 - 10 * i) / 30) ** 2 + c / 100 + 0.1 * math.sin(a * b / 50)
+            scores.append((o, q))
+        return CandidateResult(x=tuple(xq), names=self.names,
+                               objective=obj_mod.feasible_objective([q for _, q in scores], self.metric),
+                               feasible=True, penalty=0.0, reason=FailureReason.NONE, scores=tuple(scores),
+                               top_k=tuple(scores))
+
+
+CFG = DEConfig(maxiter=8, popsize=5, seed=3, tol=0.0)
+X0 = (30.0, 40.0, 20.0)
+
+
+def _same(a, b):
+    assert a.best.x == b.best.x
+    assert a.best.objective == b.best.objective
+    assert a.generations == b.generations
+    np.testing.assert_array_equal(a.population, b.population)
+    np.testing.assert_array_equal(a.population_energies, b.population_energies)
+
+
+def test_equals_scipy_differential_evolution():
+    from scipy.optimize import differential_evolution
+
+    prob = AnalyticProblem()
+    ours = run_de(prob, SerialExecutor(prob), CFG, x0=X0)
+
+    def f(x):
+        return prob.evaluate(quantise(x, prob.quanta, prob.bounds)).objective
+
+    ref = differential_evolution(f, prob.bounds, maxiter=CFG.maxiter, popsize=CFG.popsize, tol=CFG.tol,
+                                 mutation=CFG.mutation, recombination=CFG.recombination,
+                                 rng=np.random.default_rng(CFG.seed), polish=False, updating="deferred",
+                                 workers=map, x0=X0)
+    np.testing.assert_array_equal(np.asarray(ours.best.x), quantise(ref.x, prob.quanta, prob.bounds))
+    assert ours.best.objective == ref.fun
+    assert ours.generations == ref.nit == CFG.maxiter
+    assert ours.best.feasible
+    # the baseline x0 was in the population, and DE can only improve on the population's best
+    assert ours.best.objective <= prob.evaluate(np.asarray(X0)).objective
+
+
+def test_resume_after_stop_equals_uninterrupted(tmp_path):
+    prob = AnalyticProblem()
+    full = run_de(prob, SerialExecutor(prob), CFG, x0=X0)
+    for k in (1, 3, 7):
+        path = tmp_path / f"ck{k}.json"
+        part = run_de(prob, SerialExecutor(prob), CFG, x0=X0, checkpoint_path=path, stop_after=k)
+        assert part.generations == k
+        ck = ckpt.load(path)
+        assert ck.generation == k
+        fresh = AnalyticProblem()  # a new process would have nothing in memory
+        resumed = run_de(fresh, SerialExecutor(fresh), CFG, x0=X0, checkpoint_path=path, resume=ck)
+        _same(full, resumed)
+        # the resumed run evaluated only what the uninterrupted one had left (the cache travelled along)
+        assert resumed.n_evaluated == full.n_evaluated
+        assert [s.best_objective for s in resumed.stats] == [s.best_objective for s in full.stats]
+
+
+def test_keyboard_interrupt_mid_generation_then_resume(tmp_path):
+    full_prob = AnalyticProblem()
+    full = run_de(full_prob, SerialExecutor(full_prob), CFG, x0=X0)
+    prob = AnalyticProblem(interrupt_after=40)  # dies in generation ~3 (15 members per generation)
+    path = tmp_path / ckpt.FILENAME
+    h = hist.History(tmp_path / hist.FILENAME)
+    with pytest.raises(KeyboardInterrupt):
+        run_de(prob, SerialExecutor(prob), CFG, x0=X0, checkpoint_path=path, history=h)
+    h.close()
+    ck = ckpt.load(tmp_path)
+    assert 1 <= ck.generation < CFG.maxiter
+    h2 = hist.History(tmp_path / hist.FILENAME, keep_until_generation=ck.generation)
+    assert all(d["generation"] <= ck.generation for d in hist.read(tmp_path / hist.FILENAME))
+    fresh = AnalyticProblem()
+    resumed = run_de(fresh, SerialExecutor(fresh), CFG, x0=X0, checkpoint_path=path, resume=ck, history=h2)
+    h2.close()
+    _same(full, resumed)
+    lines = hist.read(tmp_path / hist.FILENAME)
+    assert len(lines) == full.n_evaluated  # every unique candidate logged exactly once
+    assert len({tuple(d["params"].values()) for d in lines}) == len(lines)
+
+
+def test_checkpoint_of_other_command_is_rejected(tmp_path):
+    prob = AnalyticProblem()
+    path = tmp_path / "ck.json"
+    run_de(prob, SerialExecutor(prob), CFG, x0=X0, checkpoint_path=path, stop_after=1)
+    other = DEConfig(maxiter=8, popsize=5, seed=4, tol=0.0)
+    with pytest.raises(ckpt.CheckpointError, match=r"de\.seed: checkpoint has 3, this command has 4"):
+        run_de(prob, SerialExecutor(prob), other, x0=X0, resume=ckpt.load(path))
+
+
+def test_pool_of_two_equals_serial():
+    prob = AnalyticProblem()
+    serial = run_de(prob, SerialExecutor(prob), CFG, x0=X0)
+    pool = PoolExecutor(AnalyticProblem(), 2)
+    try:
+        two = run_de(AnalyticProblem(), pool, CFG, x0=X0)
+    finally:
+        pool.close()
+    _same(serial, two)
+
+
+def test_dask_local_cluster_equals_serial():
+    distributed = pytest.importorskip("distributed")  # a declared extra; CI installs it
+    prob = AnalyticProblem()
+    serial = run_de(prob, SerialExecutor(prob), CFG, x0=X0)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, protocol="tcp", host="127.0.0.1",
+                                  dashboard_address=None) as cluster:
+        ex = DaskExecutor(AnalyticProblem(), cluster.scheduler_address)
+        try:
+            on_dask = run_de(AnalyticProblem(), ex, CFG, x0=X0)
+        finally:
+            ex.close()
+    _same(serial, on_dask)
