@@ -1,0 +1,42 @@
+"""Export defaults in one documented place: print tessellation, bed, material, filament.
+
+Every number that decides what a printed part looks like or what the BOM says lives here, with the reason
+for its value. Change them through :class:`ExportConfig` (frozen), never by editing call sites.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class ExportConfig:
+    """Tunable export settings. Lengths mm, angles rad, densities g/cm^3."""
+
+    #: Print tessellation: linear deflection [mm]. 0.01 mm is ~1/20 of a 0.2 mm layer, far below what a
+    #: slicer resolves, while the optimiser meshes use ~0.1 mm (REFERENCE section 7).
+    print_tol_mm: float = field(default=0.01, metadata={"unit": "mm", "bounds": (1e-4, 1.0)})
+    #: Print tessellation: angular deflection [rad]. 0.1 rad gives round pins a ~0.06 % chord error on volume;
+    #: the optimiser uses 0.5 rad (REFERENCE section 7: 18k vs 1.2k triangles per link).
+    print_ang_rad: float = field(default=0.1, metadata={"unit": "rad", "bounds": (0.01, 1.0)})
+    #: Bed size [mm] (x, y). 250 x 210 is a Prusa MK3/MK4 bed, the smallest common "full size" bed.
+    bed_mm: tuple[float, float] = field(default=(250.0, 210.0), metadata={"unit": "mm"})
+    #: Gap between parts on the bed [mm]: 5 mm keeps brims (3-4 mm) from merging.
+    part_spacing_mm: float = field(default=5.0, metadata={"unit": "mm", "bounds": (0.0, 50.0)})
+    #: PLA density [g/cm^3] (common datasheet value 1.24).
+    pla_density_g_cm3: float = field(default=1.24, metadata={"unit": "g/cm^3", "bounds": (0.5, 3.0)})
+    #: Steel density [g/cm^3] for pins (BOM masses only).
+    steel_density_g_cm3: float = field(default=7.85, metadata={"unit": "g/cm^3", "bounds": (1.0, 20.0)})
+    #: Filament diameter [mm].
+    filament_diameter_mm: float = field(default=1.75, metadata={"unit": "mm", "bounds": (1.0, 3.0)})
+    #: Area [mm^2] below which a triangle counts as degenerate (zero area up to float32 noise on 100 mm parts).
+    degenerate_area_mm2: float = field(default=1e-8, metadata={"unit": "mm^2"})
+    #: Coplanarity tolerance for "flat face" detection: normals within this angle [rad] and offsets within
+    #: ``flat_offset_tol_mm`` are one face. 1e-4 rad is far above float noise of planar B-rep faces.
+    flat_angle_tol_rad: float = field(default=1e-4, metadata={"unit": "rad"})
+    flat_offset_tol_mm: float = field(default=1e-3, metadata={"unit": "mm"})
+    #: Smallest flat face [mm^2] a part may rest on; below it the part has no usable flat face.
+    min_flat_area_mm2: float = field(default=20.0, metadata={"unit": "mm^2"})
+
+
+DEFAULT = ExportConfig()
