@@ -1,0 +1,113 @@
+"""``gripcad objects list|fetch|info``: the EGAD grid, fetching the eval set, and facts about one object."""
+
+from __future__ import annotations
+
+import argparse
+
+from gripcad.cli._common import add_json_flag, add_object_options, info, object_options, print_json
+
+
+def add_parser(subparsers):
+    p = subparsers.add_parser("objects", help="EGAD object library: list, fetch, info",
+                              description="The EGAD evaluation objects (A0..G6) and any mesh file as an object.")
+    sub = p.add_subparsers(dest="objects_command", metavar="ACTION", required=True)
+
+    pl = sub.add_parser("list", help="the 7x7 EGAD grid (difficulty x complexity) and what is available locally")
+    pl.add_argument("--egad-dir", metavar="DIR", default=None,
+                    help="folder with A0.obj..G6.obj (default: $GRIPCAD_EGAD_DIR, then the user cache)")
+    add_json_flag(pl)
+
+    pf = sub.add_parser("fetch", help="download the EGAD eval set, verify every sha256, install it in the cache")
+    src = pf.add_mutually_exclusive_group()
+    src.add_argument("--url", default=None, help="zip URL (default: the official EGAD eval-set URLs)")
+    src.add_argument("--zip", dest="zip_path", metavar="FILE", default=None,
+                     help="use egad_eval_set.zip already downloaded by hand")
+    pf.add_argument("--dest", metavar="DIR", default=None, help="install folder (default: the XDG user cache)")
+    pf.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_json_flag(pf)
+
+    pi = sub.add_parser("info", help="facts about one object: extents, volume, area, COM, topology, scale, mass",
+                        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    pi.add_argument("object", metavar="NAME|PATH", help="EGAD name (E1) or a mesh file (OBJ STL PLY OFF GLB 3MF)")
+    pi.add_argument("--no-download", action="store_true", help="fail instead of downloading missing EGAD files")
+    add_object_options(pi)
+    add_json_flag(pi)
+    return p
+
+
+def run(args) -> int:
+    return {"list": _list, "fetch": _fetch, "info": _info}[args.objects_command](args)
+
+
+def _list(args) -> int:
+    from gripcad.objects import registry
+    from gripcad.objects.resolve import availability
+
+    src, avail = availability(args.egad_dir)
+    n_ok = sum(1 for status, _ in avail.values() if status == "ok")
+    if args.json:
+        print_json({
+            "folder": str(src.folder), "origin": src.origin, "available": n_ok, "total": len(registry.NAMES),
+            "objects": [{"name": e.name, "letter": e.letter, "digit": e.digit, "sha256": e.sha256,
+                         "available": avail[e.name][0] == "ok", "status": avail[e.name][0],
+                         "path": str(avail[e.name][1])} for e in registry.entries()],
+        })
+        return 0
+    mark = {"ok": "+", "missing": ".", "checksum mismatch": "!"}
+    lines = [f"EGAD eval objects in {src.folder} ({src.origin}): {n_ok}/{len(registry.NAMES)} available",
+             "rows: difficulty A (easiest) .. G (hardest); columns: shape complexity 0 (simplest) .. 6",
+             "        " + "".join(f"{d:>6}" for d in registry.DIGITS)]
+    for letter in registry.LETTERS:
+        cells = "".join(f"{letter + d + mark[avail[letter + d][0]]:>6}" for d in registry.DIGITS)
+        lines.append(f"   {letter}    {cells}")
+    lines.append("legend: + available (sha256 verified)   . missing   ! checksum mismatch")
+    if n_ok < len(registry.NAMES):
+        lines.append("get the missing files with `gripcad objects fetch` (or pass --egad-dir DIR)")
+    print("\n".join(lines))
+    return 0
+
+
+def _fetch(args) -> int:
+    from gripcad.objects.fetch import fetch
+
+    res = fetch(args.url, zip_path=args.zip_path, dest=args.dest, progress=not (args.quiet or args.json))
+    if args.json:
+        print_json({"dest": str(res.dest), "source": res.source, "files": res.n_files, "written": res.n_written})
+    else:
+        print(f"installed {res.n_files} verified EGAD meshes in {res.dest} ({res.n_written} written) "
+              f"from {res.source}")
+    return 0
+
+
+def _info(args) -> int:
+    opts = object_options(args)
+    obj = opts.load(args.object, download=not args.no_download)
+    for w in obj.warnings:
+        info(f"gripcad: warning: {obj.name}: {w}")
+    facts = obj.facts()
+    if args.json:
+        print_json(facts)
+        return 0
+
+    def vec(v, fmt=".2f"):
+        return " x ".join(f"{x:{fmt}}" for x in v)
+
+    how_scaled = f"EGAD rule at W = {obj.width_mm:g} mm" if obj.scale_method == "egad" else "explicit --object-scale"
+    genus = "n/a (not watertight)" if obj.genus is None else str(obj.genus)
+    print("\n".join([
+        f"object        {obj.name}{' (EGAD, sha256 verified)' if obj.egad else ''}",
+        f"source        {obj.source} ({obj.units}; {obj.file_vertices} vertices, {obj.file_faces} faces in file)",
+        f"scale         x{obj.scale:.6g} ({how_scaled})",
+        f"extents       {vec(obj.extents_mm)} mm (axis-aligned, object frame)",
+        f"OBB sides     {vec(obj.obb_extents_mm)} mm",
+        f"volume        {obj.volume_mm3:.6g} mm^3 ({obj.volume_method})",
+        f"surface area  {obj.area_mm2:.6g} mm^2",
+        f"centre of mass {vec(obj.source_com_mm, '.3f')} mm in the source frame ({obj.com_method}); "
+        f"the object frame puts it at the origin",
+        f"watertight    {'yes' if obj.watertight else 'no'}; shells {obj.n_shells} (bodies {obj.n_bodies}, "
+        f"voids {obj.n_voids}); non-manifold edges {obj.n_nonmanifold_edges}; open edges {obj.n_open_edges}",
+        f"topology      Euler {obj.euler}, genus {genus}",
+        f"mass assumed  {obj.mass_kg:g} kg",
+        f"cache key     {obj.key}",
+    ]))
+    return 0

@@ -1,0 +1,103 @@
+"""The prepared object every later step grasps: a mesh in mm, in its centre-of-mass frame, scaled once."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # pragma: no cover
+    import trimesh
+
+
+@dataclass(frozen=True, eq=False)
+class GraspObject:
+    """A loaded object (docs/ARCHITECTURE.md, section Objects). Immutable; never mutate ``mesh``.
+
+    Object frame: mm, origin at the centre of mass, axes of the source file, scaled by ``scale`` about the
+    centre of mass. Every length/area/volume fact below is in the object frame (after scaling), except the
+    ``source_*`` facts, which are in the source file's frame converted to mm (before centring and scaling).
+    """
+
+    name: str  # "E1" or the file stem
+    source: str  # path of the file it was loaded from
+    sha256: str  # of the source file bytes
+    mesh: trimesh.Trimesh  # (n, 3) vertices mm, object frame; merged vertices
+    scale: float  # uniform scale applied (EGAD convention at width_mm by default)
+    scale_method: str  # "egad" | "explicit"
+    width_mm: float  # W of the EGAD rule
+    mass_kg: float  # assumed mass (default 0.25 kg)
+    units: str  # unit declared for the source file ("mm", "cm", "m", "in")
+    egad: bool  # True when loaded by EGAD name (checksum verified against the registry)
+    # derived facts (object frame unless named source_*)
+    extents_mm: tuple[float, float, float]  # axis-aligned bounding-box sides
+    obb_extents_mm: tuple[float, float, float]  # sorted oriented-bounding-box sides
+    volume_mm3: float
+    area_mm2: float
+    watertight: bool
+    winding_consistent: bool
+    n_shells: int
+    n_voids: int
+    n_bodies: int
+    n_open_edges: int
+    n_nonmanifold_edges: int
+    euler: int
+    genus: int | None  # None unless watertight
+    volume_method: str  # "signed_integral" | "convex_hull" (open mesh fallback)
+    com_method: str  # "volume" | "surface_centroid" (open mesh fallback)
+    source_com_mm: tuple[float, float, float]  # centre of mass in the source frame (mm, unscaled)
+    source_extents_mm: tuple[float, float, float]
+    file_vertices: int  # counts in the file itself (trimesh process=False)
+    file_faces: int
+    warnings: tuple[str, ...]  # what was repaired or is suspicious, one line each
+
+    @property
+    def key(self) -> str:
+        """Stable cache key for per-object acceleration structures: ``f"{sha256}:{scale:.9g}"``."""
+        return f"{self.sha256}:{self.scale:.9g}"
+
+    @property
+    def n_vertices(self) -> int:
+        return len(self.mesh.vertices)
+
+    @property
+    def n_faces(self) -> int:
+        return len(self.mesh.faces)
+
+    def facts(self) -> dict:
+        """JSON-ready facts (what ``gripcad objects info --json`` prints); lengths mm, mass kg."""
+        return {
+            "name": self.name,
+            "source": self.source,
+            "sha256": self.sha256,
+            "egad": self.egad,
+            "units": self.units,
+            "file_vertices": self.file_vertices,
+            "file_faces": self.file_faces,
+            "vertices": self.n_vertices,
+            "faces": self.n_faces,
+            "scale": self.scale,
+            "scale_method": self.scale_method,
+            "width_mm": self.width_mm,
+            "mass_kg": self.mass_kg,
+            "extents_mm": list(self.extents_mm),
+            "obb_extents_mm": list(self.obb_extents_mm),
+            "volume_mm3": self.volume_mm3,
+            "area_mm2": self.area_mm2,
+            "com_mm": [0.0, 0.0, 0.0],
+            "com_note": "object frame: origin at the centre of mass, after scaling about it",
+            "source_com_mm": list(self.source_com_mm),
+            "source_extents_mm": list(self.source_extents_mm),
+            "watertight": self.watertight,
+            "winding_consistent": self.winding_consistent,
+            "shells": self.n_shells,
+            "voids": self.n_voids,
+            "bodies": self.n_bodies,
+            "open_edges": self.n_open_edges,
+            "nonmanifold_edges": self.n_nonmanifold_edges,
+            "euler": self.euler,
+            "genus": self.genus,
+            "volume_method": self.volume_method,
+            "com_method": self.com_method,
+            "key": self.key,
+            "warnings": list(self.warnings),
+        }

@@ -1,0 +1,85 @@
+"""``load_object``: EGAD name or mesh path -> :class:`GraspObject`, prepared once and cached per process."""
+
+from __future__ import annotations
+
+import functools
+import os
+from pathlib import Path
+
+import numpy as np
+
+from gripcad.errors import DataError
+from gripcad.objects import registry
+from gripcad.objects.defaults import DEFAULT_MASS_KG, DEFAULT_WIDTH_MM, SUPPORTED_SUFFIXES
+from gripcad.objects.grasp_object import GraspObject
+from gripcad.objects.resolve import egad_path, sha256_file
+
+
+def resolve(name_or_path: str | os.PathLike, *, egad_dir=None, download: bool = True) -> tuple[str, Path, bool]:
+    """(name, verified file path, is_egad) for an EGAD name or a mesh path; unknown names suggest close ones."""
+    text = str(name_or_path)
+    if registry.is_egad_name(text):
+        return text, egad_path(text, egad_dir, download=download), True
+    path = Path(text).expanduser()
+    if path.exists():
+        return path.stem, path, False
+    close = registry.closest_names(text)
+    looks_like_file = path.suffix.lower().lstrip(".") in SUPPORTED_SUFFIXES or os.sep in text
+    if looks_like_file:
+        raise DataError(f"mesh file {text} does not exist")
+    hint = f"; did you mean {' or '.join(close)}?" if close else ""
+    raise DataError(f"unknown object {text!r}: neither an EGAD name (A0..G6) nor an existing mesh file{hint}")
+
+
+@functools.lru_cache(maxsize=64)
+def _prepare(path: str, sha: str, name: str, egad: bool, units: str, scale: float | None, width_mm: float,
+             mass_kg: float) -> GraspObject:
+    import trimesh
+
+    from gripcad.objects.read import read_mesh
+    from gripcad.objects.scale import choose_scale
+    from gripcad.objects.solid import solid_facts
+
+    raw = read_mesh(path, units)
+    mesh = trimesh.Trimesh(raw.vertices, raw.faces, process=False)
+    try:
+        mesh, facts, solid_warnings = solid_facts(mesh)
+    except DataError as exc:
+        raise DataError(f"{path}: {exc}") from None
+    choice = choose_scale(np.asarray(mesh.vertices), scale=scale, width_mm=width_mm)
+    src_v = np.asarray(mesh.vertices, dtype=np.float64)
+    v = (src_v - facts.com_mm) * choice.scale
+    out = trimesh.Trimesh(v, np.asarray(mesh.faces), process=False)
+    s = choice.scale
+    return GraspObject(
+        name=name, source=path, sha256=sha, mesh=out, scale=s, scale_method=choice.method,
+        width_mm=choice.width_mm, mass_kg=mass_kg, units=units, egad=egad,
+        extents_mm=tuple(float(x) for x in np.ptp(v, axis=0)),
+        obb_extents_mm=tuple(float(x) * s for x in choice.obb_extents_mm),
+        volume_mm3=facts.volume_mm3 * s**3, area_mm2=facts.area_mm2 * s**2, watertight=facts.watertight,
+        winding_consistent=facts.winding_consistent, n_shells=facts.n_shells, n_voids=facts.n_voids,
+        n_bodies=facts.n_bodies, n_open_edges=facts.n_open_edges, n_nonmanifold_edges=facts.n_nonmanifold_edges,
+        euler=facts.euler, genus=facts.genus, volume_method=facts.volume_method, com_method=facts.com_method,
+        source_com_mm=tuple(float(x) for x in facts.com_mm),
+        source_extents_mm=tuple(float(x) for x in np.ptp(src_v, axis=0)),
+        file_vertices=raw.file_vertices, file_faces=raw.file_faces,
+        warnings=raw.warnings + solid_warnings,
+    )
+
+
+def load_object(name_or_path: str | os.PathLike, *, egad_dir=None, units: str = "mm", scale: float | None = None,
+                width_mm: float = DEFAULT_WIDTH_MM, mass_kg: float = DEFAULT_MASS_KG,
+                download: bool = True) -> GraspObject:
+    """Load an EGAD object by name (``"E1"``) or any mesh file, centred on its COM and scaled once.
+
+    Cached per process on (resolved path, sha256, units, scale, width, mass): a second call returns the
+    same object. Raises :class:`gripcad.errors.DataError` (one line) for anything wrong with the input.
+    """
+    if not (np.isfinite(mass_kg) and mass_kg > 0):
+        raise DataError(f"--object-mass-kg must be a positive mass in kg, got {mass_kg}")
+    name, path, egad = resolve(name_or_path, egad_dir=egad_dir, download=download)
+    if not path.is_file():
+        raise DataError(f"{path} is not a file")
+    sha = sha256_file(path)
+    return _prepare(str(path.resolve()), sha, name, egad, units, None if scale is None else float(scale),
+                    float(width_mm), float(mass_kg))
