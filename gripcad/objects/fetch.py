@@ -26,6 +26,9 @@ from gripcad.objects import registry
 from gripcad.objects.defaults import DOWNLOAD_TIMEOUT_S, MAX_ZIP_BYTES, OFFICIAL_URLS
 from gripcad.objects.resolve import cache_dir, how_to_provide
 
+URL_ENV_VAR = "GRIPCAD_EGAD_URL"
+"""Overrides the default download URL (a mirror, or a local server in tests)."""
+
 _MESH_NAME = re.compile(r"^([A-G][0-6])\.obj$")
 
 
@@ -123,8 +126,8 @@ def fetch(url: str | None = None, *, zip_path: str | os.PathLike | None = None,
     """Install the verified EGAD eval meshes into ``dest`` (default: the user cache).
 
     ``zip_path`` uses a zip already on disk; otherwise ``url`` (default: the official URLs in order) is
-    downloaded. Raises :class:`DataError` offline, on a bad archive or a checksum mismatch; the message says
-    how to provide the files by hand.
+    downloaded (``$GRIPCAD_EGAD_URL`` replaces the default). Raises :class:`DataError` offline, on a bad
+    archive or a checksum mismatch; the message says how to provide the files by hand.
     """
     dest = Path(dest) if dest is not None else cache_dir()
     if zip_path is not None:
@@ -133,7 +136,8 @@ def fetch(url: str | None = None, *, zip_path: str | os.PathLike | None = None,
             raise DataError(f"zip file {zip_path} does not exist")
         n = extract_verified(zip_path, dest)
         return FetchResult(dest, str(zip_path), len(registry.NAMES), n)
-    urls = (url,) if url else OFFICIAL_URLS
+    env_url = os.environ.get(URL_ENV_VAR)
+    urls = (url,) if url else (env_url,) if env_url else OFFICIAL_URLS
     dest.parent.mkdir(parents=True, exist_ok=True)
     errors = []
     for u in urls:

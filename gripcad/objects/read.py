@@ -26,7 +26,8 @@ class RawMesh:
     """A validated mesh as read from a file, converted to mm, still in the file's own frame.
 
     vertices : (n, 3) float64 mm; faces : (m, 3) int64. ``file_vertices``/``file_faces`` are the counts
-    the file itself holds (trimesh loaded with ``process=False``), before any merge or repair.
+    the file itself holds (trimesh loaded with ``process=False``), before any merge or repair; trimesh's OBJ
+    reader already leaves out vertices no face references.
     """
 
     vertices: np.ndarray
