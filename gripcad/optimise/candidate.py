@@ -179,6 +179,7 @@ class DesignProblem:
     names: tuple[str, ...] = ()
     bounds: tuple[tuple[float, float], ...] = ()
     quanta: tuple[float, ...] = ()
+    bounds_override: tuple[tuple[str, float, float], ...] = ()  # (name, lo, hi) from --bound
     _template: object = field(default=None, repr=False, compare=False)
 
     def __post_init__(self):
@@ -187,6 +188,8 @@ class DesignProblem:
         tpl = self.template
         self.names = tuple(tpl.DESIGN_VARIABLES[self.mode])
         self.bounds = tuple((float(a), float(b)) for a, b in tpl.design_bounds(self.mode))
+        over = {n: (lo, hi) for n, lo, hi in self.bounds_override}
+        self.bounds = tuple(over.get(n, b) for n, b in zip(self.names, self.bounds, strict=True))
         units = []
         for n in self.names:
             target = tpl.ALIASES.get(n, (n,))[0]
@@ -233,40 +236,85 @@ class DesignProblem:
 
     def evaluate(self, xq) -> CandidateResult:
         """Evaluate one quantised vector; infeasible outcomes are values, never exceptions."""
-        t0 = time.perf_counter()
         xq = tuple(float(v) for v in xq)
-        tpl = self.template
-        base = dict(x=xq, names=self.names)
+        return evaluate_params(self.template, self.params_for(xq), self.objects, self.grasp, x=xq, names=self.names)
 
-        def fail(reason, penalty, message, **t):
-            p = obj_mod.clip_penalty(penalty) if penalty > 0 else 1.0
-            return CandidateResult(**base, objective=obj_mod.infeasible_objective(p), feasible=False, penalty=p,
-                                   reason=reason, message=message,
-                                   timings=Timings(total_s=time.perf_counter() - t0, **t))
 
-        params = self.params_for(xq)
-        tc = time.perf_counter()
-        kin = _kinematics(tpl, params)
-        if not kin.ok:
-            return fail(kin.reason, obj_mod.PENALTY_CAP / 10, kin.message, checks_s=time.perf_counter() - tc)
-        report = _feasibility(tpl, params)
-        checks_s = time.perf_counter() - tc
-        if not report.feasible:
-            return fail(report.reason, float(report.penalty), getattr(report, "message", ""), checks_s=checks_s)
-        tb = time.perf_counter()
-        build, meshes = _build_meshes(tpl, params)
-        build_s = time.perf_counter() - tb
-        if not build.ok:
-            return fail(build.reason, obj_mod.PENALTY_CAP / 10, build.message, checks_s=checks_s, build_s=build_s)
-        scores, tops, closing_s, metric_s = [], [], 0.0, 0.0
-        for o in self.objects:
-            best, top, cs, ms = _grasp_score(kin, meshes, o, self.grasp)
-            scores.append((o.name, best))
-            tops.append((o.name, top))
-            closing_s += cs
-            metric_s += ms
-        value = obj_mod.feasible_objective([q for _, q in tops], self.metric)
-        return CandidateResult(**base, objective=value, feasible=True, penalty=0.0, reason=FailureReason.NONE,
-                               scores=tuple(scores), top_k=tuple(tops),
-                               timings=Timings(build_s=build_s, checks_s=checks_s, closing_s=closing_s,
-                                               metric_s=metric_s, total_s=time.perf_counter() - t0))
+def evaluate_params(tpl, params, objects, grasp: GraspSettings, *, x=(), names=()) -> CandidateResult:
+    """The pipeline for one params object: kinematics, feasibility (cheap checks first; grasps skipped when
+    infeasible), CAD meshes, then Q per object (top-k mean, the paper's choice) -> :class:`CandidateResult`."""
+    t0 = time.perf_counter()
+    base = dict(x=tuple(x), names=tuple(names))
+
+    def fail(reason, penalty, message, **t):
+        p = obj_mod.clip_penalty(penalty) if penalty > 0 else 1.0
+        return CandidateResult(**base, objective=obj_mod.infeasible_objective(p), feasible=False, penalty=p,
+                               reason=reason, message=message,
+                               timings=Timings(total_s=time.perf_counter() - t0, **t))
+
+    tc = time.perf_counter()
+    kin = _kinematics(tpl, params)
+    if not kin.ok:
+        return fail(kin.reason, obj_mod.PENALTY_CAP / 10, kin.message, checks_s=time.perf_counter() - tc)
+    report = _feasibility(tpl, params)
+    checks_s = time.perf_counter() - tc
+    if not report.feasible:
+        return fail(report.reason, float(report.penalty), getattr(report, "message", ""), checks_s=checks_s)
+    tb = time.perf_counter()
+    build, meshes = _build_meshes(tpl, params)
+    build_s = time.perf_counter() - tb
+    if not build.ok:
+        return fail(build.reason, obj_mod.PENALTY_CAP / 10, build.message, checks_s=checks_s, build_s=build_s)
+    scores, tops, closing_s, metric_s = [], [], 0.0, 0.0
+    for o in objects:
+        best, top, cs, ms = _grasp_score(kin, meshes, o, grasp)
+        scores.append((o.name, best))
+        tops.append((o.name, top))
+        closing_s += cs
+        metric_s += ms
+    value = obj_mod.feasible_objective([q for _, q in tops], grasp.metric)
+    return CandidateResult(**base, objective=value, feasible=True, penalty=0.0, reason=FailureReason.NONE,
+                           scores=tuple(scores), top_k=tuple(tops),
+                           timings=Timings(build_s=build_s, checks_s=checks_s, closing_s=closing_s,
+                                           metric_s=metric_s, total_s=time.perf_counter() - t0))
+
+
+def design_space(tpl, mode: str, overrides=()) -> tuple[tuple[str, ...], tuple[tuple[float, float], ...], list[str]]:
+    """(names, bounds, units) of a template's design vector, with ``--bound`` overrides applied and checked.
+
+    ``overrides``: iterable of (name, lo, hi). Raises :class:`gripcad.errors.ParamsError` (one line) when a
+    name is not a design variable, lo >= hi, a bound lies outside the parameter's schema bounds, or the
+    baseline preset (DE's x0) falls outside the bounds.
+    """
+    from gripcad import params as params_mod
+    from gripcad.errors import ParamsError
+
+    names = tuple(tpl.DESIGN_VARIABLES[mode])
+    bounds = [tuple(float(v) for v in b) for b in tpl.design_bounds(mode)]
+    if len(bounds) != len(names):
+        raise ParamsError(f"template {tpl.NAME}: {len(bounds)} design bounds for {len(names)} design variables")
+    units, schema_bounds = [], []
+    for n in names:
+        target = tpl.ALIASES.get(n, (n,))[0]
+        inf = params_mod.info(tpl.Params, target)
+        units.append(inf.unit)
+        schema_bounds.append(inf.bounds)
+    for n, lo, hi in overrides:
+        if n not in names:
+            close = [m for m in names if m.split("_")[0] in n] or list(names)
+            raise ParamsError(f"--bound {n}: not a {mode} design variable of {tpl.NAME}; expected one of "
+                              f"{', '.join(names)}" + (f" (did you mean {close[0]}?)" if close else ""))
+        i = names.index(n)
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise ParamsError(f"--bound {n}={lo:g}:{hi:g}: need finite LO < HI")
+        sb = schema_bounds[i]
+        if sb is not None and (lo < sb[0] or hi > sb[1]):
+            raise ParamsError(f"--bound {n}={lo:g}:{hi:g} does not fit the template: {n} must stay within "
+                              f"[{sb[0]:g}, {sb[1]:g}] {units[i]}")
+        bounds[i] = (float(lo), float(hi))
+    x0 = np.asarray(tpl.design_vector(tpl.PRESETS["baseline"], mode), dtype=np.float64)
+    for n, v, (lo, hi), u in zip(names, x0, bounds, units, strict=True):
+        if not lo <= v <= hi:
+            raise ParamsError(f"bounds of {n} [{lo:g}, {hi:g}] {u} exclude the baseline design ({v:g} {u}), "
+                              f"which DE starts from; widen them")
+    return names, tuple(bounds), units

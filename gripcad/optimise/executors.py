@@ -87,27 +87,32 @@ def _dask_eval(x, problem):
     return evaluate_cached(problem, x)
 
 
+def connect_scheduler(address: str, *, timeout_s: float = SCHEDULER_TIMEOUT_S):
+    """A ``distributed.Client`` for ``address``; :class:`SchedulerError` (one line) when unreachable."""
+    try:
+        from distributed import Client
+    except ImportError:
+        raise SchedulerError("--scheduler needs dask distributed: pip install 'gripcad[distributed]'") from None
+    try:
+        return Client(address, timeout=timeout_s, set_as_default=False)
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise SchedulerError(f"cannot reach the Dask scheduler at {address} within {timeout_s:g} s "
+                             f"({type(exc).__name__}); start it or fix --scheduler") from None
+
+
 class DaskExecutor:
-    """Evaluate on an existing Dask distributed cluster at ``address`` (``tcp://HOST:PORT``) or a Client."""
+    """Evaluate on an existing Dask distributed cluster: ``client`` is a Client or a ``tcp://HOST:PORT``."""
 
     kind = "dask"
 
-    def __init__(self, problem, address, *, timeout_s: float = SCHEDULER_TIMEOUT_S, retries: int = DASK_RETRIES):
-        try:
-            from distributed import Client
-        except ImportError:
-            raise SchedulerError("--scheduler needs dask distributed: pip install 'gripcad[distributed]'") from None
+    def __init__(self, problem, client, *, retries: int = DASK_RETRIES, own_client: bool | None = None):
+        if isinstance(client, str):
+            client, own_client = connect_scheduler(client), True if own_client is None else own_client
+        self.client = client
+        self._own = bool(own_client)
         self.retries = int(retries)
-        if isinstance(address, Client):
-            self.client, self._own = address, False
-        else:
-            try:
-                self.client = Client(address, timeout=timeout_s, set_as_default=False)
-            except (OSError, TimeoutError, ValueError) as exc:
-                raise SchedulerError(f"cannot reach the Dask scheduler at {address} within {timeout_s:g} s "
-                                     f"({type(exc).__name__}); start it or fix --scheduler") from None
-            self._own = True
         self.workers = max(1, sum(self.client.nthreads().values()))
+        # shipped once to every worker; tasks then refer to it by key
         self._problem = self.client.scatter(problem, broadcast=True, hash=False)
 
     def map(self, xs):
@@ -120,9 +125,9 @@ class DaskExecutor:
             self.client.close()
 
 
-def make_executor(problem, *, workers: int | None = None, scheduler: str | None = None):
-    """``--scheduler`` wins; else ``--workers`` (default: all cores); 1 means in-process."""
-    if scheduler:
-        return DaskExecutor(problem, scheduler)
+def make_executor(problem, *, workers: int | None = None, scheduler=None):
+    """``scheduler`` (address or connected Client) wins; else ``workers`` (default: all cores); 1 = in-process."""
+    if scheduler is not None:
+        return DaskExecutor(problem, scheduler, own_client=isinstance(scheduler, str))
     n = workers if workers else (os.cpu_count() or 1)
     return SerialExecutor(problem) if n == 1 else PoolExecutor(problem, n)

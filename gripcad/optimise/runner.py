@@ -13,6 +13,7 @@ same run for the same seed.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections import Counter
 from dataclasses import asdict, dataclass
@@ -139,9 +140,11 @@ def fingerprint(problem, config: DEConfig, x0=None) -> dict:
 
 
 def run_de(problem, executor, config: DEConfig, *, x0=None, checkpoint_path=None, history=None, progress=None,
-           resume: ckpt.Checkpoint | None = None, stop_after: int | None = None) -> DEResult:
+           resume: ckpt.Checkpoint | None = None, stop_after: int | None = None,
+           extra: dict | None = None) -> DEResult:
     """Run (or continue) DE; checkpoint after every generation when ``checkpoint_path`` is given.
 
+    ``extra``: JSON-able facts stored in every checkpoint (the CLI keeps its options there).
     ``stop_after``: return after that many completed generations (tests; the checkpoint is as after Ctrl-C).
     A KeyboardInterrupt propagates; the last checkpoint on disk is then the last completed generation.
     """
@@ -162,10 +165,11 @@ def run_de(problem, executor, config: DEConfig, *, x0=None, checkpoint_path=None
 
     def save(gen):
         if checkpoint_path is not None:
-            ckpt.save(checkpoint_path, ckpt.capture(
+            ck = ckpt.capture(
                 solver, fingerprint=fp, generation=gen, converged=converged,
                 generations=[s.to_json() for s in stats], cache=[r.to_json() for r in cache.values()],
-                elapsed_s=elapsed0 + time.perf_counter() - t_start))
+                elapsed_s=elapsed0 + time.perf_counter() - t_start)
+            ckpt.save(checkpoint_path, dataclasses.replace(ck, extra=dict(extra or {})))
 
     if resume is None or resume.population is None:
         save(0)  # a not-yet-started run can be resumed too (it simply starts)

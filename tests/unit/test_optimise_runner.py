@@ -152,7 +152,7 @@ def test_dask_local_cluster_equals_serial():
     serial = run_de(prob, SerialExecutor(prob), CFG, x0=X0)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, protocol="tcp", host="127.0.0.1",
                                   dashboard_address=None) as cluster:
-        ex = DaskExecutor(AnalyticProblem(), cluster.scheduler_address)
+        ex = DaskExecutor(AnalyticProblem(), cluster.scheduler_address)  # connects (and closes) its own Client
         try:
             on_dask = run_de(AnalyticProblem(), ex, CFG, x0=X0)
         finally:

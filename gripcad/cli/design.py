@@ -1,0 +1,310 @@
+"""``gripcad design``: differential evolution over real CAD candidates, locally or on a Dask cluster, resumable.
+
+Everything the user can get wrong is checked before any work starts (objects, template, bounds, checkpoint,
+scheduler). Ctrl-C keeps the last generation's checkpoint and exits 130 with the resume command.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import re
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from gripcad.cli._common import info
+from gripcad.errors import UserError
+
+METRICS = ("gravity", "ferrari-canny")
+
+
+class DesignError(UserError):
+    """Bad ``gripcad design`` options."""
+
+
+@dataclass(frozen=True)
+class DesignOptions:
+    """The options that decide a run's result (workers/scheduler/out/quiet do not)."""
+
+    objects: tuple[str, ...]
+    template: str = "robotiq_like"
+    mode: str = "symmetric"  # "asymmetric" with --asymmetric (5 design variables)
+    metric: str = "gravity"
+    grasps: int = 500  # the paper's 500 sampled grasps per object
+    top_k: int = 5  # Q = mean of the top 5 (the paper's)
+    generations: int = 175  # the paper's 175 iterations
+    popsize: int = 15  # scipy's default and the paper's: population = 15 x n_vars
+    seed: int = 0
+    bounds: tuple[tuple[str, float, float], ...] = ()  # --bound NAME=LO:HI overrides
+
+    def to_json(self) -> dict:
+        d = dataclasses.asdict(self)
+        d["objects"] = list(self.objects)
+        d["bounds"] = [list(b) for b in self.bounds]
+        return d
+
+    @classmethod
+    def from_json(cls, d: dict) -> DesignOptions:
+        return cls(**{**d, "objects": tuple(d["objects"]), "bounds": tuple(tuple(b) for b in d["bounds"])})
+
+
+#: ``--quick``: a ~1 minute demo: 5 generations of 5 x n_vars candidates, 64 grasps, top-3 mean.
+QUICK = {"generations": 5, "popsize": 5, "grasps": 64, "top_k": 3}
+_TUNABLE = ("template", "metric", "grasps", "top_k", "generations", "popsize", "seed")
+
+
+def add_parser(subparsers):
+    p = subparsers.add_parser(
+        "design", help="optimise a gripper for objects (differential evolution over real CAD candidates)",
+        description="Optimise an adaptive gripper for EGAD objects with differential evolution: each candidate "
+                    "is built as CAD, checked for feasibility and scored by grasps on the true meshes.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    p.add_argument("--objects", nargs="+", metavar="OBJ", help="EGAD names (E1 F1) or mesh files")
+    p.add_argument("--template", default=None, help="template name or folder (default robotiq_like)")
+    p.add_argument("--asymmetric", action="store_const", const=True, default=None,
+                   help="5 design variables (left/right fingers) instead of 3 symmetric ones")
+    p.add_argument("--metric", choices=METRICS, default=None, help="grasp quality (default gravity)")
+    p.add_argument("--grasps", type=int, default=None, help="sampled grasps per object (default 500)")
+    p.add_argument("--top-k", type=int, default=None, help="Q = mean of the best K grasps (default 5)")
+    p.add_argument("--generations", type=int, default=None, help="DE generations (default 175)")
+    p.add_argument("--popsize", type=int, default=None, help="population = POPSIZE x variables (default 15)")
+    p.add_argument("--seed", type=int, default=None, help="seed of DE and of the grasp samples (default 0)")
+    p.add_argument("--bound", action="append", default=None, metavar="NAME=LO:HI",
+                   help="override a design variable's bounds, in its unit (mm), e.g. palm_width_mm=20:60")
+    p.add_argument("--workers", type=int, default=None, help="local worker processes (default: all cores)")
+    p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT", help="run on this Dask scheduler")
+    p.add_argument("--quick", action="store_true",
+                   help=f"small demo preset (~1 min): {', '.join(f'{k}={v}' for k, v in QUICK.items())}")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--out", default="out", help="output root; the run goes to OUT/stl/RUN_NAME")
+    p.add_argument("--run-name", default=None, help="run folder name (default from objects, metric, seed)")
+    p.add_argument("--resume", default=None, metavar="RUN_DIR", help="continue the run in RUN_DIR")
+    p.add_argument("--egad-dir", default=None, help="folder of the EGAD meshes (else GRIPCAD_EGAD_DIR/cache)")
+    return p
+
+
+_BOUND = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)=([^:]+):(.+)$")
+
+
+def _parse_bounds(items) -> tuple[tuple[str, float, float], ...]:
+    out = []
+    for s in items or ():
+        m = _BOUND.match(s.strip())
+        try:
+            if not m:
+                raise ValueError
+            out.append((m.group(1), float(m.group(2)), float(m.group(3))))
+        except ValueError:
+            raise DesignError(f"--bound {s!r}: expected NAME=LO:HI in the variable's unit, e.g. "
+                              f"palm_width_mm=20:60") from None
+    return tuple(out)
+
+
+def _explicit(args) -> dict:
+    """Options the user set on the command line (None = not given)."""
+    d = {k: getattr(args, k) for k in _TUNABLE if getattr(args, k) is not None}
+    if args.objects is not None:
+        d["objects"] = tuple(args.objects)
+    if args.asymmetric:
+        d["mode"] = "asymmetric"
+    if args.bound is not None:
+        d["bounds"] = _parse_bounds(args.bound)
+    return d
+
+
+def resolve_options(args) -> DesignOptions:
+    """Defaults < --quick preset < explicit options. Validates every number (one line on error)."""
+    given = _explicit(args)
+    if "objects" not in given:
+        raise DesignError("--objects is required (e.g. --objects E1 F1), or --resume RUN_DIR")
+    base = dict(QUICK) if args.quick else {}
+    opts = DesignOptions(**{**base, **given})
+    validate(opts)
+    return opts
+
+
+def validate(o: DesignOptions) -> None:
+    if len(set(o.objects)) != len(o.objects):
+        raise DesignError(f"--objects lists an object twice: {' '.join(o.objects)}")
+    if o.generations < 1:
+        raise DesignError(f"--generations must be >= 1, got {o.generations}")
+    if o.popsize < 2:
+        raise DesignError(f"--popsize must be >= 2 (population = popsize x variables), got {o.popsize}")
+    if o.grasps < 1:
+        raise DesignError(f"--grasps must be >= 1, got {o.grasps}")
+    if not 1 <= o.top_k <= o.grasps:
+        raise DesignError(f"--top-k must be between 1 and --grasps ({o.grasps}), got {o.top_k}")
+    if o.seed < 0:
+        raise DesignError(f"--seed must be >= 0, got {o.seed}")
+
+
+def _resume_options(args, ck) -> DesignOptions:
+    stored = ck.extra.get("options")
+    if not isinstance(stored, dict):
+        raise DesignError(f"{args.resume}: the checkpoint holds no design options; start a new run")
+    opts = DesignOptions.from_json(stored)
+    given = _explicit(args)
+    if args.quick:
+        given = {**{k: v for k, v in QUICK.items() if k not in given}, **given}
+    for k, v in given.items():
+        if getattr(opts, k) != v:
+            raise DesignError(f"--resume: the checkpoint was made with {k}={getattr(opts, k)!r}, this command "
+                              f"says {v!r}; drop the option or start a new run")
+    return opts
+
+
+def _default_run_name(o: DesignOptions) -> str:
+    objs = "-".join(Path(x).stem for x in o.objects)
+    return f"{objs}-{o.metric}-{o.mode[:3]}-s{o.seed}"
+
+
+def _equivalent_command(o: DesignOptions) -> list[str]:
+    cmd = ["gripcad", "design", "--objects", *o.objects, "--template", o.template, "--metric", o.metric,
+           "--grasps", str(o.grasps), "--top-k", str(o.top_k), "--generations", str(o.generations),
+           "--popsize", str(o.popsize), "--seed", str(o.seed)]
+    if o.mode == "asymmetric":
+        cmd.append("--asymmetric")
+    for n, lo, hi in o.bounds:
+        cmd += ["--bound", f"{n}={lo:g}:{hi:g}"]
+    return cmd
+
+
+def run(args) -> int:
+    t_start = time.perf_counter()
+
+    if args.workers is not None and args.workers < 1:
+        raise DesignError(f"--workers must be >= 1, got {args.workers}")
+    if args.scheduler is not None and not re.match(r"^(tcp|tls|inproc|ucx)://\S+$", args.scheduler):
+        raise DesignError(f"--scheduler {args.scheduler!r}: expected tcp://HOST:PORT")
+    if args.scheduler is not None and args.workers is not None:
+        raise DesignError("--workers and --scheduler exclude each other (the cluster decides its workers)")
+
+    client = None
+    if args.scheduler is not None:  # reject an unreachable scheduler first, before any work
+        from gripcad.optimise.executors import connect_scheduler
+
+        client = connect_scheduler(args.scheduler)
+    try:
+        return _prepare_and_run(args, client, t_start)
+    finally:
+        if client is not None:
+            client.close()
+
+
+def _prepare_and_run(args, client, t_start) -> int:
+    from gripcad.optimise import checkpoint as ckpt
+
+    resume = None
+    if args.resume is not None:
+        run_dir = Path(args.resume)
+        resume = ckpt.load(run_dir)
+        opts = _resume_options(args, resume)
+    else:
+        opts = resolve_options(args)
+        run_dir = Path(args.out) / "stl" / (args.run_name or _default_run_name(opts))
+        if run_dir.exists() and any(run_dir.iterdir()):
+            raise DesignError(f"run folder {run_dir} already exists; continue it with --resume {run_dir} "
+                              f"or pick another --run-name")
+
+    from gripcad.objects import load_object
+    from gripcad.optimise.candidate import DesignProblem, GraspSettings, design_space
+    from gripcad.optimise.runner import DEConfig, fingerprint
+    from gripcad.templates import load_template
+
+    info(f"loading {len(opts.objects)} object(s) and template {opts.template}", quiet=args.quiet)
+    objects = tuple(load_object(o, egad_dir=args.egad_dir) for o in opts.objects)
+    tpl = load_template(opts.template)
+    if opts.mode not in tpl.DESIGN_VARIABLES:
+        raise DesignError(f"template {tpl.NAME} has no {opts.mode} design variables")
+    design_space(tpl, opts.mode, opts.bounds)  # raises a one-line ParamsError for bounds that do not fit
+    grasp = GraspSettings(metric=opts.metric, n_grasps=opts.grasps, top_k=opts.top_k, seed=opts.seed)
+    problem = DesignProblem(template_name=opts.template, mode=opts.mode, objects=objects, grasp=grasp,
+                            bounds_override=opts.bounds)
+    config = DEConfig(maxiter=opts.generations, popsize=opts.popsize, seed=opts.seed)
+    x0 = problem.baseline_vector()
+    if resume is not None:
+        ckpt.check_matches(resume, fingerprint(problem, config, x0))
+
+    from gripcad.optimise.executors import make_executor
+
+    executor = make_executor(problem, workers=args.workers, scheduler=client)
+    try:
+        return _run_and_write(args, opts, problem, config, x0, executor, run_dir, resume, t_start)
+    finally:
+        executor.close()
+
+
+def _run_and_write(args, opts, problem, config, x0, executor, run_dir, resume, t_start) -> int:
+    from gripcad import atomic
+    from gripcad.optimise import checkpoint as ckpt
+    from gripcad.optimise import history as hist
+    from gripcad.optimise import outputs
+    from gripcad.optimise.candidate import quantise
+    from gripcad.optimise.progress import Progress
+    from gripcad.optimise.runner import run_de
+
+    run_dir.mkdir(parents=True, exist_ok=True)
+    ck_path = run_dir / ckpt.FILENAME
+    history = hist.History(run_dir / hist.FILENAME,
+                           keep_until_generation=None if resume is None else resume.generation)
+    progress = Progress(config.maxiter, quiet=args.quiet)
+    info(f"design: {len(problem.names)} variables x popsize {config.popsize}, {config.maxiter} generations, "
+         f"{executor.kind} executor with {executor.workers} worker(s); run folder {run_dir}", quiet=args.quiet)
+    if resume is not None:
+        info(f"resuming after generation {resume.generation}", quiet=args.quiet)
+    try:
+        result = run_de(problem, executor, config, x0=x0, checkpoint_path=ck_path, history=history,
+                        progress=progress, resume=resume, extra={"options": opts.to_json()})
+    except KeyboardInterrupt:
+        progress.close()
+        history.close()
+        done = ckpt.load(ck_path).generation
+        print(f"gripcad: interrupted; the checkpoint keeps generation {done}. Resume with: "
+              f"gripcad design --resume {run_dir}", file=sys.stderr)
+        return 130
+    progress.close()
+    history.close()
+    t_opt = time.perf_counter() - t_start
+
+    tpl = problem.template
+    best = result.best
+    best_params = problem.params_for(best.x)
+    baseline = problem.evaluate(quantise(x0, problem.quanta, problem.bounds))
+    info("writing the winner's parts, constraint report and Table I", quiet=args.quiet)
+    files = [outputs.write_best_params(run_dir, tpl, best_params,
+                                       header=f"gripcad design winner: {' '.join(_equivalent_command(opts))}")]
+    files += outputs._write_parts(run_dir, tpl, best_params)
+    report, rep_files = outputs._constraint_report(run_dir, tpl, best_params)
+    files += rep_files
+    parallel = outputs._parallel_jaw(problem.objects, problem.grasp)
+    table = outputs.table_one(baseline, best, parallel, opts.metric)
+    atomic.write_json(run_dir / "evaluation.json", table)
+    lines = hist.read(run_dir / hist.FILENAME)
+    outputs.write_convergence_plot(run_dir / "convergence.png", result.stats, lines, opts.metric)
+    files += [run_dir / "evaluation.json", run_dir / "convergence.png", run_dir / hist.FILENAME]
+    run_json = {
+        "command": _equivalent_command(opts),
+        "options": opts.to_json(),
+        "seed": opts.seed,
+        "executor": {"kind": executor.kind, "workers": executor.workers},
+        "versions": outputs.versions(),
+        "generations": result.generations,
+        "converged": result.converged,
+        "nfev": result.nfev,
+        "n_evaluated": result.n_evaluated,
+        "cache_hits": result.nfev - result.n_evaluated,
+        "reasons": result.reasons,
+        "timings_s": {"optimise_wall": result.elapsed_s, "command_wall": time.perf_counter() - t_start,
+                      "optimise_this_session": t_opt, "stages_summed": outputs.stage_totals(lines)},
+        "best": best.to_json(),
+        "winner_feasible_on_export": bool(report.feasible),
+        "files": [p.name for p in files] + ["checkpoint.json", "run.json"],
+    }
+    atomic.write_json(run_dir / "run.json", run_json)
+    info(f"best objective {best.objective:.6g} ({best.reason.value}); winner feasible on re-check: "
+         f"{report.feasible}; optimised >= baseline: {table['optimised_objective_at_least_baseline']}",
+         quiet=args.quiet)
+    print(str(run_dir))
+    return 0

@@ -1,0 +1,147 @@
+"""The run folder of ``gripcad design``: best params, winner parts, constraint report, Table I, convergence, run.json.
+
+Every file is written atomically. Collaborators are called through one adapter each (``_write_parts``,
+``_constraint_report``, ``_parallel_jaw``), so their API lives in one place here.
+"""
+
+from __future__ import annotations
+
+import platform
+from pathlib import Path
+
+import numpy as np
+
+from gripcad import atomic
+from gripcad.optimise import objective as obj_mod
+from gripcad.optimise.candidate import CandidateResult, GraspSettings, evaluate_params
+
+#: Template of the parallel-jaw column of Table I.
+PARALLEL_JAW_TEMPLATE = "baxter_parallel"
+
+
+def write_best_params(run_dir: Path, tpl, params, *, header: str) -> Path:
+    """``best_params.toml``: every field of the winner (loadable by ``--params`` in build/check)."""
+    from gripcad import params as params_mod
+
+    path = run_dir / "best_params.toml"
+    atomic.write_text(path, params_mod.to_toml(params, header=header))
+    return path
+
+
+def _write_parts(run_dir: Path, tpl, params) -> list[Path]:
+    """Adapter: the winner's parts at export fidelity, one binary STL per distinct part (export engineer's writer)."""
+    from gripcad import cad
+    from gripcad.export.stl import write_stl
+
+    build = tpl.build(params, fidelity="export")
+    if not build.ok:
+        return []
+    meshes = cad.mesh_parts(build, "export")
+    out = []
+    for name, m in sorted(meshes.items()):
+        path = run_dir / f"{name}.stl"
+        write_stl(path, m.vertices, m.faces, header=f"gripcad {tpl.NAME} {name}, mm")
+        out.append(path)
+    return out
+
+
+def _constraint_report(run_dir: Path, tpl, params) -> tuple[object, list[Path]]:
+    """Adapter: re-check the winner and write ``constraints.json`` (+ ``.html`` when the report writer exists)."""
+    from gripcad import feasibility
+
+    report = feasibility.evaluate(tpl, params)
+    paths = [run_dir / "constraints.json"]
+    atomic.write_json(paths[0], report.as_dict())
+    try:
+        from gripcad.report import constraints as report_mod
+    except ImportError:
+        return report, paths
+    html = run_dir / "constraints.html"
+    report_mod.write_html(html, report)
+    paths.append(html)
+    return report, paths
+
+
+def _parallel_jaw(objects, grasp: GraspSettings) -> CandidateResult | None:
+    """Adapter: the Baxter parallel-jaw gripper's baseline, scored with the same grasp settings."""
+    from gripcad.templates import load_template
+
+    try:
+        tpl = load_template(PARALLEL_JAW_TEMPLATE)
+    except Exception:  # noqa: BLE001 - a missing comparison template must not lose the run's results
+        return None
+    return evaluate_params(tpl, tpl.PRESETS["baseline"], objects, grasp)
+
+
+def table_one(baseline: CandidateResult, optimised: CandidateResult, parallel: CandidateResult | None,
+              metric: str) -> dict:
+    """Table I: best and top-k Q per object for parallel jaw, baseline and optimised adaptive, and whether the
+    optimised design is at least as good as the baseline on each object (measured, not assumed)."""
+    sign = obj_mod.METRIC_SIGN[metric]
+
+    def col(r: CandidateResult | None):
+        if r is None:
+            return {"available": False}
+        return {"available": True, "feasible": r.feasible, "reason": r.reason.value, "objective": r.objective,
+                "best": dict(r.scores), "top_k": dict(r.top_k)}
+
+    rows = {}
+    for name, top_opt in optimised.top_k:
+        top_base = dict(baseline.top_k).get(name)
+        ok = None if top_base is None else bool(sign * top_opt <= sign * top_base)
+        rows[name] = {"optimised_at_least_baseline_top_k": ok}
+    return {
+        "metric": metric,
+        "lower_is_better": sign > 0,
+        "columns": {"parallel_jaw": col(parallel), "baseline_adaptive": col(baseline),
+                    "optimised_adaptive": col(optimised)},
+        "comparison": rows,
+        "optimised_objective_at_least_baseline": bool(optimised.objective <= baseline.objective),
+    }
+
+
+def write_convergence_plot(path: Path, stats, history_lines, metric: str) -> Path:
+    """``convergence.png``: best objective per generation over every evaluated feasible candidate (Agg)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4), dpi=110)
+    gens = np.array([d["generation"] for d in history_lines if d["feasible"]], dtype=float)
+    vals = np.array([d["objective"] for d in history_lines if d["feasible"]], dtype=float)
+    if len(gens):
+        ax.scatter(gens, vals, s=6, alpha=0.35, color="0.5", label="feasible candidates")
+    g = [s.generation for s in stats]
+    b = [s.best_objective if obj_mod.is_feasible_objective(s.best_objective) else np.nan for s in stats]
+    ax.plot(g, b, color="C0", lw=2, label="best")
+    ax.set_xlabel("generation")
+    unit = "sum of Q [N]" if metric == "gravity" else "-sum of epsilon"
+    ax.set_ylabel(f"objective ({unit}, lower is better)")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper right")
+    fig.tight_layout()
+    with atomic.atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png")
+    plt.close(fig)
+    return path
+
+
+def versions() -> dict:
+    import importlib.metadata as md
+
+    import gripcad
+
+    out = {"gripcad": gripcad.__version__, "python": platform.python_version()}
+    for pkg in ("numpy", "scipy", "cadquery", "manifold3d", "trimesh", "python-fcl", "distributed"):
+        try:
+            out[pkg] = md.version(pkg)
+        except md.PackageNotFoundError:
+            out[pkg] = None
+    return out
+
+
+def stage_totals(history_lines) -> dict:
+    """Seconds per stage summed over every evaluation of the run (where the time goes)."""
+    keys = ("build_s", "checks_s", "closing_s", "metric_s", "total_s")
+    return {k: float(sum(d["timings"][k] for d in history_lines)) for k in keys}
