@@ -1,0 +1,387 @@
+"""The reviewer's design report: ``report.json`` + a self-contained ``report.html`` (figures base64-embedded).
+
+The report renders whatever parts of the run exist and lists what is missing instead of failing. Inputs are
+gathered into one frozen :class:`ReportData` (by :func:`collect` from a run folder, or by the caller), then
+:func:`build` turns it into the JSON document and the HTML page, whose tables hold exactly the JSON's values.
+
+Run-folder files read (all optional): ``run.json`` (command, seed, versions, git_hash, timings, template,
+objects), ``history.jsonl`` (gripcad.optimise.history), ``evaluation.json`` (see docs/ARCHITECTURE.md, export
+section), ``feasibility.json`` (``checks``: Check.as_dict rows), ``best_params.toml`` / ``params.toml``.
+Figures are drawn headless with matplotlib's Agg backend.
+"""
+
+from __future__ import annotations
+
+import base64
+import datetime as _dt
+import html
+import io
+import json
+import math
+import tomllib
+from collections import Counter
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from gripcad import atomic
+
+#: Table I of the paper (REFERENCE section 1): gravity metric, normal force in N, lower is better.
+PAPER_TABLE_I = {
+    "E1": {"best": (3.51, 2.59, 2.45), "top_k": (3.90, 2.86, 2.52)},
+    "F1": {"best": (2.21, 2.25, 2.25), "top_k": (2.22, 2.44, 2.32)},
+}
+DESIGNS = ("parallel_jaw", "baseline", "optimised")
+PARAMS_FILES = ("best_params.toml", "params.toml", "best.toml")
+
+
+@dataclass(frozen=True)
+class Picture:
+    """One embedded figure: ``png`` bytes and a caption (plain text, escaped on output)."""
+
+    caption: str
+    png: bytes
+
+
+@dataclass(frozen=True)
+class ReportData:
+    """Everything the report can show; None/empty means "not available" and is reported as missing."""
+
+    title: str = "gripcad design report"
+    params: tuple[tuple[str, object, str, str], ...] | None = None  # (name, value, unit, doc)
+    baseline_params: dict | None = None  # name -> value
+    design_pictures: tuple[Picture, ...] = ()  # the design beside the baseline
+    constraints: tuple[dict, ...] | None = None  # Check.as_dict() rows
+    constraint_pictures: tuple[Picture, ...] = ()
+    jaw_gap: tuple[np.ndarray, np.ndarray] | None = None  # (q_rad (k,), gap_mm (k,))
+    evaluation: dict | None = None  # {"designs": {design: {"objects": {name: {"best", "top_k"}}}}}
+    grasp_pictures: tuple[Picture, ...] = ()
+    history: tuple[dict, ...] | None = None  # history.jsonl lines
+    bom: dict | None = None  # Bom.as_dict()
+    run: dict | None = None  # run.json
+    notes: tuple[str, ...] = field(default=())  # extra "missing"/warning lines from the collector
+
+
+# --------------------------------------------------------------------------------------------- figures
+def _figure(w=6.0, h=3.6):
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    return plt.figure(figsize=(w, h), dpi=100)
+
+
+def _png(fig) -> bytes:
+    import matplotlib.pyplot as plt
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", bbox_inches="tight")
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def convergence_png(history) -> bytes:
+    """Best feasible objective per generation (and best-so-far) from history lines."""
+    gens = np.array([h["generation"] for h in history])
+    obj = np.array([h["objective"] if h.get("feasible") else np.nan for h in history], dtype=float)
+    ug = np.unique(gens)
+    per = np.array([np.nanmin(obj[gens == g]) if np.isfinite(obj[gens == g]).any() else np.nan for g in ug])
+    fig = _figure()
+    ax = fig.add_subplot(111)
+    ax.plot(ug, per, "o", ms=3, label="best feasible in generation")
+    ax.plot(ug, np.fmin.accumulate(np.where(np.isnan(per), np.inf, per)), "-", label="best so far")
+    ax.set_xlabel("generation")
+    ax.set_ylabel("objective (sum of Q, N; lower is better)")
+    ax.legend()
+    ax.grid(alpha=0.3)
+    return _png(fig)
+
+
+def failures_png(history) -> bytes:
+    """Histogram of failure reasons over all evaluated candidates."""
+    counts = Counter(h.get("reason", "none") for h in history)
+    names = sorted(counts, key=lambda k: -counts[k])
+    fig = _figure()
+    ax = fig.add_subplot(111)
+    ax.bar(range(len(names)), [counts[n] for n in names])
+    ax.set_xticks(range(len(names)), names, rotation=30, ha="right")
+    ax.set_ylabel("candidates")
+    ax.set_title(f"{len(history)} evaluated candidates")
+    return _png(fig)
+
+
+def jaw_gap_png(q_rad, gap_mm) -> bytes:
+    fig = _figure()
+    ax = fig.add_subplot(111)
+    ax.plot(np.degrees(q_rad), gap_mm)
+    ax.set_xlabel("driver angle (deg)")
+    ax.set_ylabel("jaw gap, pad to pad (mm)")
+    ax.axhline(0, color="k", lw=0.5)
+    ax.grid(alpha=0.3)
+    return _png(fig)
+
+
+def meshes_png(meshes, title: str, points_mm=None, normals=None) -> bytes:
+    """Shaded 3-D view of meshes [(vertices (n,3) mm, faces (m,3))], optional points (k,3) and normals (k,3)."""
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    fig = _figure(4.5, 4.5)
+    ax = fig.add_subplot(111, projection="3d")
+    allv = []
+    light = np.array([0.3, -0.5, 0.8]) / np.linalg.norm([0.3, -0.5, 0.8])
+    for i, (v, f) in enumerate(meshes):
+        v = np.asarray(v, float)
+        tri = v[np.asarray(f)]
+        n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
+        shade = 0.35 + 0.65 * np.clip(n @ light, 0, 1)
+        base = np.array(_PALETTE[i % len(_PALETTE)])
+        ax.add_collection3d(Poly3DCollection(tri, facecolors=shade[:, None] * base, linewidths=0))
+        allv.append(v)
+    if points_mm is not None and len(points_mm):
+        p = np.asarray(points_mm, float)
+        ax.scatter(p[:, 0], p[:, 1], p[:, 2], color="red", s=20, depthshade=False)
+        if normals is not None:
+            nn = np.asarray(normals, float) * 10.0
+            ax.quiver(p[:, 0], p[:, 1], p[:, 2], nn[:, 0], nn[:, 1], nn[:, 2], color="red")
+        allv.append(p)
+    if allv:
+        a = np.vstack(allv)
+        c, r = (a.max(0) + a.min(0)) / 2, (a.max(0) - a.min(0)).max() / 2 or 1.0
+        ax.set_xlim(c[0] - r, c[0] + r)
+        ax.set_ylim(c[1] - r, c[1] + r)
+        ax.set_zlim(c[2] - r, c[2] + r)
+    ax.set_title(title)
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("y (mm)")
+    ax.set_zlabel("z (mm)")
+    return _png(fig)
+
+
+_PALETTE = [(0.55, 0.65, 0.85), (0.85, 0.6, 0.45), (0.6, 0.8, 0.55), (0.8, 0.75, 0.5), (0.7, 0.6, 0.85)]
+
+
+# --------------------------------------------------------------------------------------------- collect
+def _read_json(path: Path, notes: list[str]):
+    if not path.exists():
+        return None
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        notes.append(f"{path.name} could not be read ({exc})")
+        return None
+
+
+def collect(run_dir=None, *, template=None, params=None, feasibility=None, bom=None, jaw_gap=None,
+            evaluation=None, design_pictures=(), constraint_pictures=(), grasp_pictures=()) -> ReportData:
+    """Gather report inputs from a run folder and/or objects the caller already has (those win)."""
+    notes: list[str] = []
+    run = history = None
+    rd = Path(run_dir) if run_dir is not None else None
+    if rd is not None:
+        run = _read_json(rd / "run.json", notes)
+        if (rd / "history.jsonl").exists():
+            from gripcad.optimise.history import read
+
+            history = tuple(read(rd / "history.jsonl"))
+        evaluation = evaluation if evaluation is not None else _read_json(rd / "evaluation.json", notes)
+        if feasibility is None:
+            feas = _read_json(rd / "feasibility.json", notes)
+            if feas is not None:
+                feasibility = feas.get("checks")
+        if bom is None:
+            bom = _read_json(rd / "bom.json", notes)
+    rows = None
+    baseline = None
+    if params is not None:
+        from gripcad.params import schema
+
+        rows = tuple((p.name, getattr(params, p.name), p.unit, p.doc) for p in schema(params))
+        if template is not None and "baseline" in getattr(template, "PRESETS", {}):
+            b = template.PRESETS["baseline"]
+            baseline = {p.name: getattr(b, p.name) for p in schema(b)}
+    elif rd is not None:
+        for name in PARAMS_FILES:
+            if (rd / name).exists():
+                try:
+                    raw = tomllib.loads((rd / name).read_text(encoding="utf-8"))
+                    rows = tuple((k, v, "", "") for k, v in raw.items() if not isinstance(v, dict))
+                except (OSError, ValueError) as exc:
+                    notes.append(f"{name} could not be read ({exc})")
+                break
+    if feasibility is not None and not isinstance(feasibility, (list, tuple)):
+        feasibility = [c.as_dict() for c in feasibility.checks]
+    return ReportData(
+        params=rows, baseline_params=baseline, design_pictures=tuple(design_pictures),
+        constraints=tuple(feasibility) if feasibility is not None else None,
+        constraint_pictures=tuple(constraint_pictures), jaw_gap=jaw_gap, evaluation=evaluation,
+        grasp_pictures=tuple(grasp_pictures), history=history, bom=bom, run=run, notes=tuple(notes),
+    )
+
+
+# --------------------------------------------------------------------------------------------- build
+def _cell(v) -> str:
+    """How a JSON table value is shown (the browser test parses these back)."""
+    if v is None:
+        return "—"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        return "—" if not math.isfinite(v) else f"{v:.6g}"
+    return str(v)
+
+
+def _jsonable(v):
+    if isinstance(v, (np.floating, np.integer)):
+        v = v.item()
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    if isinstance(v, (str, int, float, bool)) or v is None:
+        return v
+    return str(v)
+
+
+def _table(columns, rows) -> dict:
+    return {"columns": list(columns), "rows": [[_jsonable(c) for c in r] for r in rows]}
+
+
+def _score(evaluation, design, obj, key):
+    try:
+        return evaluation["designs"][design]["objects"][obj][key]
+    except (KeyError, TypeError):
+        return None
+
+
+def build(data: ReportData) -> tuple[str, dict]:
+    """(html, json document) of the report."""
+    missing: list[str] = list(data.notes)
+    tables: dict[str, dict] = {}
+    figures: list[tuple[str, Picture]] = []  # (section id, picture)
+
+    if data.params is not None:
+        base = data.baseline_params or {}
+        tables["params"] = _table(("parameter", "value", "baseline", "unit", "meaning"),
+                                  [(n, v, base.get(n), u, d) for n, v, u, d in data.params])
+    else:
+        missing.append("params: no params given and no params TOML in the run folder")
+    if data.design_pictures:
+        figures += [("params", p) for p in data.design_pictures]
+    else:
+        missing.append("design pictures: the template could not be built here")
+    if data.constraints is not None:
+        tables["constraints"] = _table(
+            ("check", "value", "limit", "unit", "margin", "passed", "skipped", "penalty", "detail"),
+            [(c.get("name"), c.get("value"), c.get("limit"), c.get("unit"), c.get("margin"), c.get("passed"),
+              c.get("skipped"), c.get("penalty"), c.get("detail")) for c in data.constraints])
+        figures += [("constraints", p) for p in data.constraint_pictures]
+    else:
+        missing.append("constraint table: no feasibility report (feasibility.json) available")
+    if data.jaw_gap is not None:
+        figures.append(("kinematics", Picture("Jaw gap (parallel mode) vs driver angle", jaw_gap_png(*data.jaw_gap))))
+    else:
+        missing.append("jaw-gap curve: kinematics not available")
+    ev = data.evaluation
+    objs = sorted({o for d in DESIGNS for o in ((ev or {}).get("designs", {}).get(d, {}) or {}).get("objects", {})})
+    objs = objs or sorted(PAPER_TABLE_I)
+    rows = []
+    for o in objs:
+        for key in ("best", "top_k"):
+            paper = PAPER_TABLE_I.get(o, {}).get(key, (None, None, None))
+            rows.append((o, key, *[_score(ev, d, o, key) for d in DESIGNS], *paper))
+    tables["table1"] = _table(("object", "score", "parallel jaw", "baseline", "optimised",
+                               "paper: parallel jaw", "paper: baseline", "paper: optimised"), rows)
+    if ev is None:
+        missing.append("Table I for this run: no evaluation.json (paper values shown for reference)")
+    if data.grasp_pictures:
+        figures += [("grasps", p) for p in data.grasp_pictures]
+    else:
+        missing.append("best-grasp pictures: no grasp contacts in the evaluation")
+    if data.history:
+        figures.append(("optimiser", Picture("Differential evolution convergence", convergence_png(data.history))))
+        figures.append(("optimiser", Picture("Failure reasons of all evaluated candidates",
+                                             failures_png(data.history))))
+        counts = Counter(h.get("reason", "none") for h in data.history)
+        tables["failures"] = _table(("reason", "candidates"), sorted(counts.items(), key=lambda kv: -kv[1]))
+    else:
+        missing.append("DE convergence and failure histogram: no history.jsonl")
+    if data.bom is not None:
+        tables["bom"] = _table(("item", "quantity", "kind", "material", "spec", "mass_g", "filament_m"),
+                               [(ln["item"], ln["quantity"], ln["kind"], ln["material"], ln["spec"], ln["mass_g"],
+                                 ln["filament_m"]) for ln in data.bom["lines"]])
+    else:
+        missing.append("BOM: no export data")
+    run = data.run or {}
+    repro_keys = ("command", "seed", "git_hash", "template", "objects", "started_utc", "versions", "timings")
+    if data.run is None:
+        missing.append("reproducibility: no run.json")
+    tables["reproducibility"] = _table(("key", "value"), [
+        (k, json.dumps(run[k], sort_keys=True) if isinstance(run.get(k), (dict, list)) else run.get(k))
+        for k in repro_keys])
+    doc = {
+        "title": data.title,
+        "generated_utc": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+        "tables": tables,
+        "figures": [{"section": s, "caption": p.caption} for s, p in figures],
+        "missing": missing,
+    }
+    return _html(data.title, tables, figures, missing), doc
+
+
+_SECTIONS = (
+    ("params", "Parameters", "The design's parameters beside the baseline."),
+    ("constraints", "Constraints", "Feasibility checks on the true part meshes at true poses."),
+    ("kinematics", "Kinematics", ""),
+    ("table1", "Table I comparison", "Gravity metric: normal force needed to hold the object, N; lower is better."),
+    ("grasps", "Best grasps", "Contacts in red, inward normals as arrows."),
+    ("optimiser", "Optimiser", ""),
+    ("failures", "Failure reasons", ""),
+    ("bom", "Bill of materials", ""),
+    ("reproducibility", "Reproducibility", ""),
+)
+
+_CSS = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}
+table{border-collapse:collapse;margin:0.5em 0;font-size:90%}td,th{border:1px solid #bbb;padding:3px 6px;
+text-align:left;vertical-align:top}th{background:#eee}figure{display:inline-block;margin:0.5em}
+img{max-width:520px}.missing{background:#fff4e0;border-left:4px solid #e90;padding:0.5em 1em}"""
+
+
+def _html(title, tables, figures, missing) -> str:
+    e = html.escape
+    out = ["<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
+           f"<title>{e(title)}</title>", f"<style>{_CSS}</style></head><body>", f"<h1>{e(title)}</h1>"]
+    if missing:
+        out.append('<div class="missing" id="missing"><b>Not available in this report:</b><ul>')
+        out += [f"<li>{e(m)}</li>" for m in missing]
+        out.append("</ul></div>")
+    for sid, heading, intro in _SECTIONS:
+        figs = [p for s, p in figures if s == sid]
+        if sid not in tables and not figs:
+            continue
+        out.append(f'<h2 id="sec-{sid}">{e(heading)}</h2>')
+        if intro:
+            out.append(f"<p>{e(intro)}</p>")
+        if sid in tables:
+            t = tables[sid]
+            out.append(f'<table id="table-{sid}" data-table="{sid}"><thead><tr>')
+            out += [f"<th>{e(c)}</th>" for c in t["columns"]]
+            out.append("</tr></thead><tbody>")
+            for r in t["rows"]:
+                out.append("<tr>" + "".join(f"<td>{e(_cell(c))}</td>" for c in r) + "</tr>")
+            out.append("</tbody></table>")
+        for p in figs:
+            b64 = base64.b64encode(p.png).decode("ascii")
+            out.append(f'<figure><img alt="{e(p.caption)}" src="data:image/png;base64,{b64}">'
+                       f"<figcaption>{e(p.caption)}</figcaption></figure>")
+    out.append("</body></html>")
+    return "\n".join(out) + "\n"
+
+
+def write_report(data: ReportData, out_dir) -> tuple[Path, Path]:
+    """Write report.html and report.json into ``out_dir`` (atomically); returns their paths."""
+    page, doc = build(data)
+    out = Path(out_dir)
+    atomic.write_json(out / "report.json", doc)
+    atomic.write_text(out / "report.html", page)
+    return out / "report.html", out / "report.json"

@@ -1,0 +1,148 @@
+"""The design report opened in a real headless Chromium (DevTools protocol): no console errors, every image
+loads, and every table cell shows exactly the value in report.json."""
+
+from __future__ import annotations
+
+import base64
+import json
+import math
+import shutil
+import subprocess
+import time
+import urllib.request
+from pathlib import Path
+
+import pytest
+
+from gripcad.export.bom import build_bom
+from gripcad.report.design_report import collect, write_report
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+class _Spec:
+    def __init__(self, name, quantity, material, printed):
+        self.name, self.quantity, self.material, self.printed = name, quantity, material, printed
+
+
+def _run_folder(tmp_path: Path) -> Path:
+    rd = tmp_path / "run"
+    rd.mkdir()
+    lines = []
+    reasons = ["none", "self_intersection", "jaws_cannot_close", "none"]
+    for g in range(4):
+        for i in range(4):
+            feas = reasons[i] == "none"
+            lines.append({"generation": g, "index": i, "params": {"palm_width_mm": 20.0 + i},
+                          "objective": 5.0 - 0.3 * g + 0.1 * i if feas else 1e6 + i, "feasible": feas,
+                          "penalty": 0.0 if feas else 1.0 + i, "reason": reasons[i], "message": "",
+                          "scores": {}, "top_k": {}, "timings": {}})
+    (rd / "history.jsonl").write_text("".join(json.dumps(ln) + "\n" for ln in lines))
+    (rd / "run.json").write_text(json.dumps({
+        "command": "gripcad design --objects E1 '<F1>'", "seed": 1234, "git_hash": "abc123",
+        "versions": {"gripcad": "0.1", "cadquery": "2.8"}, "timings": {"total_s": 12.5}, "objects": ["E1"]}))
+    (rd / "evaluation.json").write_text(json.dumps({"designs": {
+        "parallel_jaw": {"objects": {"E1": {"best": 3.2, "top_k": 3.6}, "<b>x&y</b>": {"best": None, "top_k": 9.0}}},
+        "baseline": {"objects": {"E1": {"best": 2.6, "top_k": 2.9}}},
+        "optimised": {"objects": {"E1": {"best": 2.4123456789, "top_k": 2.5}}}}}))
+    (rd / "params.toml").write_text('palm_width_mm = 21.5\nproximal_mm = 57.0\nname = "a<script>b"\n')
+    (rd / "feasibility.json").write_text(json.dumps({"checks": [
+        {"name": "jaw_closure", "value": 0.8, "limit": 1.0, "unit": "mm", "margin": 0.2, "passed": True,
+         "skipped": False, "penalty": 0.0, "detail": "gap <= limit"},
+        {"name": "wall", "value": 0.6, "limit": 1.2, "unit": "mm", "margin": -0.6, "passed": False,
+         "skipped": False, "penalty": 0.5, "detail": "thin wall at (1, 2, 3) & more"}]}))
+    bom = build_bom([_Spec("base", 1, "PLA", True), _Spec("follower", 2, "PLA", True)],
+                    {"base": 30000.0, "follower": 9000.0}, None)
+    (rd / "bom.json").write_text(json.dumps(bom.as_dict()))
+    return rd
+
+
+def _cdp(ws, msg_id, method, params=None, events=None):
+    ws.send(json.dumps({"id": msg_id, "method": method, "params": params or {}}))
+    while True:
+        msg = json.loads(ws.recv(timeout=60))
+        if msg.get("id") == msg_id:
+            if "error" in msg:
+                raise AssertionError(f"CDP {method}: {msg['error']}")
+            return msg["result"]
+        if events is not None:
+            events.append(msg)
+
+
+@pytest.mark.slow
+def test_report_in_headless_chromium(tmp_path):
+    assert CHROMIUM, "chromium is not installed (.ci/apt-packages lists it)"
+    import numpy as np
+    from websockets.sync.client import connect
+
+    data = collect(_run_folder(tmp_path), jaw_gap=(np.linspace(0, 0.8, 20), np.linspace(86, 1.5, 20)))
+    html_path, json_path = write_report(data, tmp_path / "out")
+    doc = json.loads(json_path.read_text())
+    page = html_path.read_text()
+    assert "<script>" not in page and "&lt;b&gt;x&amp;y&lt;/b&gt;" in page  # names are escaped
+    profile = tmp_path / "profile"
+    proc = subprocess.Popen(
+        [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+         "--disable-component-update", "--disable-sync", "--no-first-run", "--remote-debugging-port=0",
+         f"--user-data-dir={profile}", "about:blank"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        port_file = profile / "DevToolsActivePort"
+        for _ in range(600):
+            if port_file.exists() and port_file.read_text().strip():
+                break
+            time.sleep(0.1)
+        port = int(port_file.read_text().split()[0])
+        targets = json.loads(urllib.request.urlopen(f"http://127.0.0.1:{port}/json/list", timeout=30).read())
+        url = next(t["webSocketDebuggerUrl"] for t in targets if t["type"] == "page")
+        events: list[dict] = []
+        with connect(url, max_size=None, open_timeout=30) as ws:
+            n = iter(range(1, 10_000))
+            for m in ("Runtime.enable", "Log.enable", "Page.enable"):
+                _cdp(ws, next(n), m, events=events)
+            _cdp(ws, next(n), "Page.navigate", {"url": html_path.as_uri()}, events=events)
+            while not any(e.get("method") == "Page.loadEventFired" for e in events):
+                events.append(json.loads(ws.recv(timeout=60)))
+            probe = """JSON.stringify({
+              images: Array.from(document.images).map(i => [i.complete, i.naturalWidth, i.naturalHeight]),
+              tables: Object.fromEntries(Array.from(document.querySelectorAll('table[data-table]')).map(t =>
+                [t.dataset.table, {columns: Array.from(t.querySelectorAll('thead th')).map(c => c.textContent),
+                 rows: Array.from(t.querySelectorAll('tbody tr')).map(r =>
+                   Array.from(r.cells).map(c => c.textContent))}]))})"""
+            res = _cdp(ws, next(n), "Runtime.evaluate", {"expression": probe, "returnByValue": True}, events=events)
+            shot = _cdp(ws, next(n), "Page.captureScreenshot", {"format": "png", "captureBeyondViewport": True},
+                        events=events)
+    finally:
+        proc.terminate()
+        proc.wait(timeout=30)
+    png = base64.b64decode(shot["data"])
+    (tmp_path / "report.png").write_bytes(png)
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
+    errors = [e for e in events if e.get("method") == "Runtime.exceptionThrown"
+              or (e.get("method") == "Runtime.consoleAPICalled" and e["params"]["type"] in ("error", "assert"))
+              or (e.get("method") == "Log.entryAdded" and e["params"]["entry"]["level"] == "error")]
+    assert errors == []
+    got = json.loads(res["result"]["value"])
+    # convergence, failures, jaw gap: three figures, each decoded by the browser
+    assert len(got["images"]) == len(doc["figures"]) == 3
+    assert all(c and w > 100 and h > 100 for c, w, h in got["images"])
+    assert set(got["tables"]) == set(doc["tables"]) == {
+        "params", "constraints", "table1", "failures", "bom", "reproducibility"}
+    for tid, t in doc["tables"].items():
+        shown = got["tables"][tid]
+        assert shown["columns"] == t["columns"], tid
+        assert len(shown["rows"]) == len(t["rows"]), tid
+        for srow, jrow in zip(shown["rows"], t["rows"], strict=True):
+            for s, j in zip(srow, jrow, strict=True):
+                if j is None:
+                    assert s == "—"
+                elif isinstance(j, bool):
+                    assert s == ("yes" if j else "no")
+                elif isinstance(j, (int, float)):
+                    assert math.isclose(float(s), j, rel_tol=1e-5), (tid, s, j)
+                else:
+                    assert s == j, (tid, s, j)
+    t1 = {(r[0], r[1]): r for r in doc["tables"]["table1"]["rows"]}
+    assert t1[("E1", "best")][2:5] == [3.2, 2.6, 2.4123456789]
+    assert t1[("E1", "top_k")][5:] == [3.90, 2.86, 2.52]  # the paper's Table I beside the run
+    assert any("best-grasp pictures" in m for m in doc["missing"])
