@@ -1,0 +1,355 @@
+"""``evaluate(template, params) -> FeasibilityReport``: every feasibility check of one design, cheap ones first.
+
+Run order (and the order of ``FeasibilityReport.checks``):
+
+1. kinematics only (numpy, no CAD): ``jaw_stroke``, ``grip_force``, ``servo_travel``, ``pin_clearance``;
+2. build + tessellate, then per part mesh: ``solid_validity``, ``bed_fit``, ``flat_face``, ``min_wall``, ``payload``;
+3. expensive, over the sampled motion: ``self_intersection``, ``part_clearance``, ``jaw_closure``.
+
+If any check of 1-2 fails, group 3 is skipped (``Check.skipped=True``, counted by the penalty) unless
+``full=True`` (the reviewer's ``gripcad check`` runs everything). A linkage that does not close or a build that
+fails is a value too: every check is reported skipped and the penalty is ``UNBUILDABLE_PENALTY``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gripcad.errors import FailureReason
+from gripcad.feasibility import penalty as pen
+from gripcad.feasibility.config import FeasibilityConfig
+from gripcad.feasibility.result import Check, FeasibilityReport, Interference, JawCurve, PartPrintability
+
+#: (name, unit, reason, config field of the limit) of every check, in run order.
+CHECKS: tuple[tuple[str, str, FailureReason, str], ...] = (
+    ("jaw_stroke", "mm", FailureReason.STROKE_TOO_SMALL, "required_stroke_mm"),
+    ("grip_force", "N", FailureReason.GRIP_FORCE, "min_pad_force_n"),
+    ("servo_travel", "rad", FailureReason.SERVO_TRAVEL, "servo_travel_rad"),
+    ("pin_clearance", "mm", FailureReason.PIN_CLEARANCE, "print_clearance_mm"),
+    ("solid_validity", "parts", FailureReason.INVALID_SOLID, ""),
+    ("bed_fit", "mm", FailureReason.BED_FIT, ""),
+    ("flat_face", "mm^2", FailureReason.NO_FLAT_FACE, "flat_face_min_area_mm2"),
+    ("min_wall", "mm", FailureReason.WALL_TOO_THIN, "min_wall_mm"),
+    ("payload", "kg", FailureReason.PAYLOAD, ""),
+    ("self_intersection", "mm^3", FailureReason.SELF_INTERSECTION, "interference_tol_mm3"),
+    ("part_clearance", "mm", FailureReason.PART_CLEARANCE, "min_part_clearance_mm"),
+    ("jaw_closure", "mm", FailureReason.JAWS_CANNOT_CLOSE, "closing_gap_mm"),
+)
+EXPENSIVE = ("self_intersection", "part_clearance", "jaw_closure")
+
+
+@dataclass
+class Evaluation:
+    """A report plus what produced it (for the reviewer's report and its pictures)."""
+
+    report: FeasibilityReport
+    kinematics: object = None
+    build: object = None
+    meshes: dict = field(default_factory=dict)  # {part: PartMesh}
+    instances: tuple = ()
+    parallel: object = None  # motion.PoseSet
+    encompassing: object = None
+    mesh_sha256: str = ""
+
+
+def _limit(cfg: FeasibilityConfig, name: str) -> float:
+    spec = next(c for c in CHECKS if c[0] == name)
+    if name == "payload":
+        return cfg.payload_budget_kg
+    return float(getattr(cfg, spec[3])) if spec[3] else 0.0
+
+
+def _skipped(cfg, names, why) -> list[Check]:
+    out = []
+    for n in names:
+        spec = next(c for c in CHECKS if c[0] == n)
+        out.append(pen.skipped_check(n, _limit(cfg, n), spec[1], spec[2], why))
+    return out
+
+
+def _check(cfg, name, value, detail="", sense=None) -> Check:
+    spec = next(c for c in CHECKS if c[0] == name)
+    sense = sense or ("min" if name in ("jaw_stroke", "grip_force", "pin_clearance", "flat_face", "min_wall",
+                                        "part_clearance") else "max")
+    return pen.make_check(name, value, _limit(cfg, name), spec[1], sense=sense, reason=spec[2], detail=detail)
+
+
+def meshes_sha256(meshes: dict) -> str:
+    """sha256 over every part mesh (sorted by part name): vertices float64 + faces int64 bytes."""
+    h = hashlib.sha256()
+    for name in sorted(meshes):
+        m = meshes[name]
+        h.update(name.encode())
+        h.update(np.ascontiguousarray(m.vertices, dtype=np.float64).tobytes())
+        h.update(np.ascontiguousarray(m.faces, dtype=np.int64).tobytes())
+    return h.hexdigest()
+
+
+def _unbuildable(cfg, reason: FailureReason, message: str, timings) -> FeasibilityReport:
+    checks = tuple(_skipped(cfg, [c[0] for c in CHECKS], message))
+    return FeasibilityReport(checks, pen.UNBUILDABLE_PENALTY + pen.total(checks), reason, False, tuple(timings),
+                             message)
+
+
+def evaluate(template, params, *, config: FeasibilityConfig | None = None, full: bool = False,
+             world: np.ndarray | None = None, fidelity: str = "optimiser") -> FeasibilityReport:
+    """All feasibility checks of ``params`` for ``template`` (a loaded template module).
+
+    ``world`` : optional (4, 4) rigid transform applied to every pose (the checks are invariant to it).
+    """
+    return evaluate_full(template, params, config=config, full=full, world=world, fidelity=fidelity).report
+
+
+def evaluate_full(template, params, *, config: FeasibilityConfig | None = None, full: bool = False,
+                  world: np.ndarray | None = None, fidelity: str = "optimiser", build=None,
+                  meshes: dict | None = None) -> Evaluation:
+    """Like :func:`evaluate`, also returning the kinematics, meshes and sampled poses. ``build``/``meshes``:
+    an already built BuildResult and its part meshes (skips building)."""
+    from gripcad.feasibility import actuation, jawgap
+
+    cfg = config or FeasibilityConfig()
+    timings: list[tuple[str, float]] = []
+    t = time.perf_counter()
+
+    def lap(stage):
+        nonlocal t
+        now = time.perf_counter()
+        timings.append((stage, now - t))
+        t = now
+
+    kin = template.kinematics(params)
+    if not getattr(kin, "ok", False):
+        reason = kin.reason if getattr(kin, "reason", FailureReason.NONE) != FailureReason.NONE \
+            else FailureReason.GEOMETRY_INVALID
+        lap("kinematics")
+        return Evaluation(_unbuildable(cfg, reason, f"linkage does not close: {kin.message}", timings), kin)
+
+    # ---- 1. kinematics-only checks -------------------------------------------------------------------
+    q, gap = jawgap.gap_curve(kin)
+    q_closed = jawgap.closing_angle(q, gap)
+    servo = np.asarray(kin.servo_from_driver_rad(q), dtype=np.float64)
+    force = actuation.pad_force_n(kin, q, cfg.servo_stall_torque_nmm)
+    curve = JawCurve(q, servo, gap, force)
+    checks: list[Check] = []
+    g_ok = gap[np.isfinite(gap)]
+    max_gap = float(g_ok.max()) if g_ok.size else float("nan")
+    checks.append(_check(cfg, "jaw_stroke", max_gap, f"widest parallel opening {max_gap:.2f} mm"))
+    in_stroke = (q <= q_closed) & np.isfinite(force)
+    f_min = float(force[in_stroke].min()) if np.any(in_stroke) else float("nan")
+    checks.append(_check(cfg, "grip_force", f_min, "weakest pad force over the stroke at servo stall torque"))
+    travel = actuation.servo_travel_needed_rad(kin, float(kin.q_limits_rad[0]), q_closed)
+    checks.append(_check(cfg, "servo_travel", travel,
+                         f"servo turns {np.degrees(travel):.1f} deg from open to closed (limit "
+                         f"{np.degrees(cfg.servo_travel_rad):.0f} deg)"))
+    joints = tuple(kin.joints)
+    if joints:
+        j_min = min(joints, key=lambda j: j.clearance_mm)
+        checks.append(_check(cfg, "pin_clearance", float(j_min.clearance_mm),
+                             f"tightest joint {j_min.a_instance}-{j_min.b_instance} "
+                             f"(pin {j_min.pin_instance})"))
+    else:
+        checks.append(_check(cfg, "pin_clearance", float("inf"), "no pinned joints"))
+    lap("kinematics_checks")
+
+    # ---- 2. build + per-part checks ------------------------------------------------------------------
+    if build is None:
+        build = template.build(params, fidelity=fidelity)
+        lap("build")
+    if not build.ok:
+        checks += _skipped(cfg, [c[0] for c in CHECKS[len(checks):]], f"build failed: {build.message}")
+        rep = FeasibilityReport(tuple(checks), pen.UNBUILDABLE_PENALTY + pen.total(checks),
+                                build.reason if build.reason != FailureReason.NONE else FailureReason.BUILD_FAILED,
+                                False, tuple(timings), f"build failed: {build.message}", curve)
+        return Evaluation(rep, kin, build)
+    if meshes is None:
+        from gripcad.cad import mesh_parts
+
+        meshes = mesh_parts(build, fidelity)
+        lap("tessellate")
+
+    from gripcad.feasibility import printability as pr
+    from gripcad.feasibility.interference import part_geometry
+    from gripcad.feasibility.validity import brep_valid, mesh_validity
+
+    specs = {s.name: s for s in build.parts}
+    keys = {n: pr.geometry_hash(m.vertices, m.faces) for n, m in meshes.items()}
+    bad = []
+    for n, m in meshes.items():
+        mv = mesh_validity(m.vertices, m.faces, part_geometry(m.vertices, m.faces, keys[n]).manifold)
+        probs = mv.problems()
+        solid = build.solids.get(n) if getattr(build, "solids", None) else None
+        if solid is not None and not brep_valid(solid):
+            probs.insert(0, "invalid B-rep")
+        if probs:
+            bad.append(f"{n}: {', '.join(probs)}")
+    checks.append(_check(cfg, "solid_validity", float(len(bad)),
+                         "; ".join(bad) if bad else f"{len(meshes)} parts valid and watertight"))
+    lap("validity")
+
+    rows: list[PartPrintability] = []
+    for n, m in meshes.items():
+        s = specs.get(n)
+        qty, mat, printed = (s.quantity, s.material, s.printed) if s is not None else (1, "PLA", True)
+        vol = abs(float(np.einsum("ij,ij->i", m.vertices[m.faces[:, 0]],
+                                  np.cross(m.vertices[m.faces[:, 1]], m.vertices[m.faces[:, 2]])).sum()) / 6.0)
+        if printed:
+            ff = pr.flat_face(m.vertices, m.faces, key=keys[n])
+            wt = pr.wall_thickness(m.vertices, m.faces, min_area_mm2=cfg.wall_min_area_mm2,
+                                   max_rays=cfg.wall_max_rays, key=keys[n])
+            over = pr.bed_overshoot_mm(ff.footprint_mm, cfg.bed_mm)
+            rows.append(PartPrintability(n, qty, mat, True, wt.min_wall_mm, wt.where_mm, ff.area_mm2,
+                                         ff.footprint_mm, over, vol, actuation.part_mass_kg(
+                                             vol, mat, pla_g_cm3=cfg.pla_density_g_cm3,
+                                             steel_g_cm3=cfg.steel_density_g_cm3)))
+        else:
+            nan3 = (float("nan"),) * 3
+            rows.append(PartPrintability(n, qty, mat, False, float("nan"), nan3, float("nan"), nan3, float("nan"),
+                                         vol, actuation.part_mass_kg(vol, mat, pla_g_cm3=cfg.pla_density_g_cm3,
+                                                                     steel_g_cm3=cfg.steel_density_g_cm3)))
+    printed_rows = [r for r in rows if r.printed]
+    if printed_rows:
+        worst_bed = max(printed_rows, key=lambda r: r.bed_overshoot_mm)
+        worst_flat = min(printed_rows, key=lambda r: r.flat_face_area_mm2)
+        worst_wall = min(printed_rows, key=lambda r: r.min_wall_mm)
+        checks.append(_check(cfg, "bed_fit", worst_bed.bed_overshoot_mm,
+                             f"{worst_bed.name} lying flat is {worst_bed.footprint_mm[0]:.1f} x "
+                             f"{worst_bed.footprint_mm[1]:.1f} x {worst_bed.footprint_mm[2]:.1f} mm "
+                             f"(bed {' x '.join(f'{b:g}' for b in cfg.bed_mm)} mm)"))
+        checks.append(_check(cfg, "flat_face", worst_flat.flat_face_area_mm2,
+                             f"smallest resting face: {worst_flat.name}"))
+        checks.append(_check(cfg, "min_wall", worst_wall.min_wall_mm,
+                             f"thinnest wall: {worst_wall.name} near "
+                             f"({', '.join(f'{x:.1f}' for x in worst_wall.wall_where_mm)}) mm"))
+    else:
+        checks.append(_check(cfg, "bed_fit", 0.0, "no printed parts"))
+        checks.append(_check(cfg, "flat_face", float("inf"), "no printed parts"))
+        checks.append(_check(cfg, "min_wall", float("inf"), "no printed parts"))
+    mass = sum(r.mass_kg * r.quantity for r in rows) + cfg.servo_mass_kg + cfg.object_mass_kg
+    checks.append(_check(cfg, "payload", mass,
+                         f"parts {mass - cfg.servo_mass_kg - cfg.object_mass_kg:.3f} + servo "
+                         f"{cfg.servo_mass_kg:.3f} + object {cfg.object_mass_kg:.3f} kg vs "
+                         f"{cfg.payload_kg:g} kg x (1 - {cfg.payload_margin:g})"))
+    lap("printability")
+
+    ev = Evaluation(None, kin, build, meshes, tuple(kin.instances), mesh_sha256=meshes_sha256(meshes))
+    interferences: list[Interference] = []
+    n_poses: dict = {}
+    cheap_failed = [c.name for c in checks if not c.passed]
+    if cheap_failed and not full:
+        checks += _skipped(cfg, EXPENSIVE, f"cheaper check(s) failed first: {', '.join(cheap_failed)}")
+    elif any(c.name == "solid_validity" and not c.passed for c in checks):
+        checks += _skipped(cfg, EXPENSIVE, "part meshes are not valid solids")
+    else:
+        exp, interferences, n_poses = _motion_checks(cfg, kin, meshes, keys, q_closed, world, ev, lap)
+        checks += exp
+    checks_t = tuple(checks)
+    rep = FeasibilityReport(checks_t, pen.total(checks_t), pen.first_reason(checks_t),
+                            all(c.passed for c in checks_t), tuple(timings),
+                            "feasible" if all(c.passed for c in checks_t) else
+                            "; ".join(f"{c.name}: {c.detail}" for c in checks_t if not c.passed and not c.skipped),
+                            curve, tuple(interferences), tuple(rows), n_poses, q_closed)
+    ev.report = rep
+    return ev
+
+
+def _pairs(instances, joints, pad_part: str, *, cross_finger: bool):
+    """PairSpecs of every instance pair that is not one rigid body; flags pad pairs (may meet)."""
+    from gripcad.feasibility.interference import PairSpec
+
+    idx = {ins.name: k for k, ins in enumerate(instances)}
+    jointed = set()
+    for j in joints:
+        members = [m for m in (j.a_instance, j.b_instance, j.pin_instance) if m is not None and m in idx]
+        for x in members:
+            for y in members:
+                if x != y:
+                    jointed.add(frozenset((x, y)))
+    out, is_pad = [], []
+    for a in range(len(instances)):
+        for b in range(a + 1, len(instances)):
+            ia, ib = instances[a], instances[b]
+            if ia.finger is None and ib.finger is None:
+                continue  # static parts are bolted together
+            if ia.finger == ib.finger and ia.link == ib.link:
+                continue  # one rigid link (a pin riding on its carrier, a pad on its follower)
+            if not cross_finger and ia.finger is not None and ib.finger is not None and ia.finger != ib.finger:
+                continue
+            pad = ia.part == pad_part and ib.part == pad_part
+            touching_ok = frozenset((ia.name, ib.name)) in jointed or pad
+            out.append(PairSpec(a, b, clearance=not touching_ok))
+            is_pad.append(pad)
+    return tuple(out), np.array(is_pad, dtype=bool)
+
+
+def _motion_checks(cfg, kin, meshes, keys, q_closed, world, ev, lap):
+    from gripcad.feasibility import jawgap, motion
+    from gripcad.feasibility.interference import InterferenceEngine
+
+    instances = tuple(kin.instances)
+    names = tuple(i.name for i in instances)
+    parts = {n: (m.vertices, m.faces) for n, m in meshes.items()}
+    eng = InterferenceEngine(parts, [(i.name, i.part) for i in instances], keys=keys)
+    par = motion.parallel_poses(kin, eng.corners, names, q_closed, tol_mm=cfg.motion_tol_mm,
+                                n_coarse=cfg.coarse_samples, world=world)
+    enc = motion.encompassing_poses(kin, eng.corners, names, q_closed, tol_mm=cfg.motion_tol_mm,
+                                    n_coarse=cfg.coarse_samples, n_block=cfg.n_block_angles, world=world)
+    ev.parallel, ev.encompassing = par, enc
+    lap("motion_sampling")
+    pairs_p, pad_p = _pairs(instances, kin.joints, cfg.pad_part, cross_finger=True)
+    res_p = eng.sweep(par.poses, pairs_p, clearance_mm=cfg.min_part_clearance_mm,
+                      volume_tol_mm3=cfg.interference_tol_mm3)
+    lap("interference_parallel")
+    pairs_e, _ = _pairs(instances, kin.joints, cfg.pad_part, cross_finger=False)
+    res_e = eng.sweep(enc.poses, pairs_e, clearance_mm=cfg.min_part_clearance_mm,
+                      volume_tol_mm3=cfg.interference_tol_mm3)
+    lap("interference_encompassing")
+
+    worst_vol: dict[tuple[int, int], float] = {}
+    min_clear = np.inf
+    min_clear_pair = None
+    found: list[Interference] = []
+    for res, ps in ((res_p, par), (res_e, enc)):
+        for k, pair in enumerate(res.pairs):
+            key = (pair.a, pair.b)
+            v = float(res.max_volume_mm3[k])
+            worst_vol[key] = max(worst_vol.get(key, 0.0), v)
+            c = float(res.min_clearance_mm[k])
+            if pair.clearance and c < min_clear:
+                min_clear, min_clear_pair = c, (names[pair.a], names[pair.b], ps.mode)
+            hit = v > cfg.interference_tol_mm3 or (pair.clearance and c < cfg.min_part_clearance_mm)
+            if hit:
+                w = int(res.worst_pose[k])
+                where = tuple(float(x) for x in res.where_mm[k])
+                found.append(Interference(names[pair.a], names[pair.b], ps.mode,
+                                          float(ps.q_driver_rad[w]) if w >= 0 else float("nan"),
+                                          float(ps.q_spring_rad[w]) if w >= 0 else float("nan"),
+                                          v, c, where))
+    over = [v for v in worst_vol.values() if v > cfg.interference_tol_mm3]
+    total_vol = float(sum(over)) if over else float(max(worst_vol.values(), default=0.0))
+    vol_pairs = sorted({(f.a, f.b) for f in found if f.volume_mm3 > cfg.interference_tol_mm3})
+    checks = [_check(cfg, "self_intersection", total_vol,
+                     f"{len(vol_pairs)} pair(s) pass through each other: "
+                     + ", ".join(f"{a}/{b}" for a, b in vol_pairs[:6]) if vol_pairs else
+                     f"no pair overlaps over {par.q_driver_rad.size} parallel + {enc.q_driver_rad.size} "
+                     f"encompassing poses")]
+    checks.append(_check(cfg, "part_clearance", min_clear,
+                         f"closest never-touching pair: {min_clear_pair[0]}/{min_clear_pair[1]} "
+                         f"({min_clear_pair[2]})" if min_clear_pair and np.isfinite(min_clear)
+                         else "no never-touching pair comes within the clearance margin"))
+    # jaw closure: pads within the closing gap before any other pair collides (parallel sweep, no object)
+    other = np.flatnonzero(~pad_p)
+    fh = res_p.first_hit[other] if other.size else np.array([], dtype=np.int64)
+    fh = fh[fh >= 0]
+    first = int(fh.min()) if fh.size else -1
+    gaps = np.asarray(kin.jaw_gap_mm(par.q_driver_rad), dtype=np.float64)
+    g = jawgap.gap_before_collision(par.q_driver_rad, gaps, first)
+    detail = (f"a pair collides at q = {par.q_driver_rad[first]:.3f} rad with the pads still {g:.2f} mm apart"
+              if first >= 0 else f"pads reach {g:.2f} mm at q = {q_closed:.3f} rad, nothing else collides")
+    checks.append(_check(cfg, "jaw_closure", g, detail))
+    lap("motion_checks")
+    found.sort(key=lambda f: -f.volume_mm3)
+    return checks, found, {"parallel": int(par.q_driver_rad.size), "encompassing": int(enc.q_driver_rad.size)}

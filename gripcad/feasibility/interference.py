@@ -1,0 +1,200 @@
+"""Interference of placed part instances over sampled poses: AABB broad phase, python-fcl narrow phase,
+manifold3d intersection volume as the graded measure, fcl distance for the clearance of never-touching pairs.
+
+Per part geometry (keyed by its sha256) one fcl BVH and one manifold3d solid are built ONCE per process and
+shared by every instance and pose; only transforms change per query. FCL misses a mesh entirely inside another
+(fcl #78), so a pair whose world AABBs contain one another is sent to manifold3d even when fcl says "free".
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from dataclasses import dataclass
+
+import numpy as np
+
+from gripcad.feasibility.printability import geometry_hash
+from gripcad.feasibility.validity import manifold_of
+
+#: manifold3d volumes are computed at most this many poses per pair (the first colliding poses and the worst
+#: by AABB overlap); the graded measure is the max over them. Bounds the cost of very bad designs.
+MAX_VOLUME_EVALS_PER_PAIR = 6
+
+_GEOM_CACHE: OrderedDict[str, _PartGeometry] = OrderedDict()
+_GEOM_CACHE_SIZE = 128
+
+
+@dataclass(frozen=True)
+class _PartGeometry:
+    corners: np.ndarray  # (8, 3) mm, local AABB corners
+    bvh: object  # fcl.BVHModel
+    manifold: object  # manifold3d.Manifold
+
+
+def part_geometry(vertices: np.ndarray, faces: np.ndarray, key: str | None = None) -> _PartGeometry:
+    """fcl BVH + manifold3d solid + AABB corners of one part, cached by geometry hash."""
+    key = key or geometry_hash(vertices, faces)
+    g = _GEOM_CACHE.get(key)
+    if g is not None:
+        _GEOM_CACHE.move_to_end(key)
+        return g
+    import fcl
+
+    v = np.ascontiguousarray(vertices, dtype=np.float64)
+    f = np.ascontiguousarray(faces, dtype=np.int32)
+    bvh = fcl.BVHModel()
+    bvh.beginModel(len(v), len(f))
+    bvh.addSubModel(v, f)
+    bvh.endModel()
+    lo, hi = v.min(axis=0), v.max(axis=0)
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    g = _PartGeometry(corners, bvh, manifold_of(v, faces))
+    _GEOM_CACHE[key] = g
+    if len(_GEOM_CACHE) > _GEOM_CACHE_SIZE:
+        _GEOM_CACHE.popitem(last=False)
+    return g
+
+
+@dataclass(frozen=True)
+class PairSpec:
+    """A pair of instance indices to test; ``clearance`` True for pairs that must never come close."""
+
+    a: int
+    b: int
+    clearance: bool
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """Per-pair outcome of one sweep over m poses (P pairs)."""
+
+    pairs: tuple[PairSpec, ...]
+    max_volume_mm3: np.ndarray  # (P,) largest intersection volume found
+    first_hit: np.ndarray  # (P,) int, first pose index with volume > tol (-1: none)
+    where_mm: np.ndarray  # (P, 3) centre of the worst overlap / closest point
+    worst_pose: np.ndarray  # (P,) int, pose of the worst overlap (or min clearance)
+    min_clearance_mm: np.ndarray  # (P,) min distance over poses (inf when never within the clearance margin)
+    n_fcl: int  # narrow-phase calls made
+    n_manifold: int  # intersection volumes computed
+
+
+def world_aabbs(corners: np.ndarray, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """AABBs of instances at poses.
+
+    corners : (I, 8, 3) mm local AABB corners; poses : (I, m, 4, 4). Returns lo, hi : (I, m, 3) (NaN for NaN poses).
+    """
+    w = np.einsum("imab,icb->imca", poses[..., :3, :3], corners) + poses[:, :, None, :3, 3]
+    return w.min(axis=2), w.max(axis=2)
+
+
+class InterferenceEngine:
+    """Collision queries between placed instances of a fixed set of part meshes.
+
+    parts : {part name: (vertices (n, 3) float64 mm, faces (k, 3) int64)}; instances : sequence of
+    (instance name, part name). Geometry is built (or fetched from the cache) once, here.
+    """
+
+    def __init__(self, parts: dict[str, tuple[np.ndarray, np.ndarray]], instances, *,
+                 keys: dict[str, str] | None = None):
+        import fcl
+
+        self._fcl = fcl
+        keys = keys or {}
+        self.names = tuple(n for n, _ in instances)
+        self.parts = tuple(p for _, p in instances)
+        geo = {p: part_geometry(*parts[p], key=keys.get(p)) for p in set(self.parts)}
+        self._geo = [geo[p] for p in self.parts]
+        self._objs = [fcl.CollisionObject(g.bvh, fcl.Transform()) for g in self._geo]
+        self.corners = np.stack([g.corners for g in self._geo])  # (I, 8, 3)
+
+    def _set(self, i: int, T: np.ndarray) -> None:
+        self._objs[i].setTransform(self._fcl.Transform(T[:3, :3], T[:3, 3]))
+
+    def intersection(self, i: int, j: int, Ti: np.ndarray, Tj: np.ndarray) -> tuple[float, np.ndarray]:
+        """(volume mm^3, centre (3,) mm of the overlap's bounding box) of instances i, j at poses Ti, Tj."""
+        a = self._geo[i].manifold.transform(np.ascontiguousarray(Ti[:3, :4]))
+        b = self._geo[j].manifold.transform(np.ascontiguousarray(Tj[:3, :4]))
+        x = a ^ b
+        vol = float(x.volume())
+        if vol <= 0.0:
+            return 0.0, np.full(3, np.nan)
+        bb = np.asarray(x.bounding_box(), dtype=np.float64)
+        return vol, 0.5 * (bb[:3] + bb[3:])
+
+    def distance(self, i: int, j: int, Ti: np.ndarray, Tj: np.ndarray) -> tuple[float, np.ndarray]:
+        """(min distance mm, midpoint (3,) of the closest points) of two instances at poses Ti, Tj."""
+        fcl = self._fcl
+        self._set(i, Ti)
+        self._set(j, Tj)
+        res = fcl.DistanceResult()
+        d = fcl.distance(self._objs[i], self._objs[j], fcl.DistanceRequest(enable_nearest_points=True), res)
+        p = 0.5 * (np.asarray(res.nearest_points[0]) + np.asarray(res.nearest_points[1]))
+        return float(d), p
+
+    def sweep(self, poses: np.ndarray, pairs: tuple[PairSpec, ...], *, clearance_mm: float,
+              volume_tol_mm3: float) -> SweepResult:
+        """Test every pair at every pose.
+
+        poses : (I, m, 4, 4) transforms part frame -> gripper frame for every instance (rows of ``self.names``);
+        a pose with NaN entries is skipped (state not reachable). ``clearance_mm``: margin within which the
+        ``clearance`` pairs get an fcl distance query.
+        """
+        fcl = self._fcl
+        P = len(pairs)
+        max_vol = np.zeros(P)
+        first = np.full(P, -1, dtype=np.int64)
+        where = np.full((P, 3), np.nan)
+        worst = np.full(P, -1, dtype=np.int64)
+        min_clear = np.full(P, np.inf)
+        if P == 0:
+            return SweepResult(pairs, max_vol, first, where, worst, min_clear, 0, 0)
+        lo, hi = world_aabbs(self.corners, poses)  # (I, m, 3)
+        ia = np.array([p.a for p in pairs])
+        ib = np.array([p.b for p in pairs])
+        margin = np.where(np.array([p.clearance for p in pairs]), clearance_mm, 0.0)[:, None, None]
+        gap = np.maximum(lo[ia] - hi[ib], lo[ib] - hi[ia])  # (P, m, 3) per-axis separation
+        near = np.all(gap <= margin, axis=2)  # (P, m); NaN compares False -> unreachable poses skipped
+        contain = (np.all(lo[ia] <= lo[ib], axis=2) & np.all(hi[ia] >= hi[ib], axis=2)) | (
+            np.all(lo[ib] <= lo[ia], axis=2) & np.all(hi[ib] >= hi[ia], axis=2))
+        overlap_amount = np.prod(np.clip(-gap, 0.0, None), axis=2)  # (P, m) AABB overlap volume
+        req, n_fcl, n_man = fcl.CollisionRequest(), 0, 0
+        for p in range(P):
+            ks = np.flatnonzero(near[p])
+            if ks.size == 0:
+                continue
+            i, j = int(ia[p]), int(ib[p])
+            hits = []
+            for k in ks:
+                Ti, Tj = poses[i, k], poses[j, k]
+                self._set(i, Ti)
+                self._set(j, Tj)
+                n_fcl += 1
+                if fcl.collide(self._objs[i], self._objs[j], req, fcl.CollisionResult()) > 0 or contain[p, k]:
+                    hits.append(k)
+                elif pairs[p].clearance:
+                    d, pt = self.distance(i, j, Ti, Tj)
+                    n_fcl += 1
+                    if d < min_clear[p]:
+                        min_clear[p] = d
+                        if max_vol[p] == 0.0:
+                            where[p], worst[p] = pt, k
+            if not hits:
+                continue
+            hits = np.asarray(hits)
+            pick = list(hits[: MAX_VOLUME_EVALS_PER_PAIR // 2])
+            by_overlap = hits[np.argsort(-overlap_amount[p, hits])]
+            for k in by_overlap:
+                if len(pick) >= MAX_VOLUME_EVALS_PER_PAIR:
+                    break
+                if k not in pick:
+                    pick.append(k)
+            for k in sorted(pick):
+                vol, c = self.intersection(i, j, poses[i, k], poses[j, k])
+                n_man += 1
+                if vol > volume_tol_mm3 and first[p] < 0:
+                    first[p] = k
+                if vol > max_vol[p]:
+                    max_vol[p], where[p], worst[p] = vol, c, k
+            if max_vol[p] > volume_tol_mm3 or pairs[p].clearance:
+                min_clear[p] = 0.0  # overlapping, or touching a part it must keep clear of
+        return SweepResult(pairs, max_vol, first, where, worst, min_clear, n_fcl, n_man)

@@ -1,0 +1,118 @@
+"""Interference engine on boxes with exact answers: overlap volume, containment (fcl #78), clearance,
+rigid invariance; motion refinement bound; penalty monotonicity."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import trimesh
+
+from gripcad.errors import FailureReason
+from gripcad.feasibility import motion
+from gripcad.feasibility import penalty as pen
+from gripcad.feasibility.interference import InterferenceEngine, PairSpec
+
+
+def _box(*ext):
+    b = trimesh.creation.box(ext)
+    return b.vertices, b.faces
+
+
+def _rigid(rng):
+    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    if np.linalg.det(q) < 0:
+        q[:, 0] *= -1
+    T = np.eye(4)
+    T[:3, :3] = q
+    T[:3, 3] = rng.uniform(-200, 200, 3)
+    return T
+
+
+@pytest.fixture(scope="module")
+def engine():
+    parts = {"big": _box(10.0, 10.0, 10.0), "small": _box(2.0, 2.0, 2.0)}
+    return InterferenceEngine(parts, [("a", "big"), ("b", "big"), ("s", "small")])
+
+
+def _poses(xs_b, x_s=0.0):
+    m = len(xs_b)
+    P = np.tile(np.eye(4), (3, m, 1, 1))
+    P[1, :, 0, 3] = xs_b
+    P[2, :, 0, 3] = x_s
+    return P
+
+
+def test_overlap_volume_and_first_hit(engine):
+    xs = np.array([20.0, 12.0, 10.0, 7.0, 4.0])
+    r = engine.sweep(_poses(xs), (PairSpec(0, 1, True),), clearance_mm=3.0, volume_tol_mm3=0.5)
+    assert r.max_volume_mm3[0] == pytest.approx(600.0, abs=1e-3)  # 6 x 10 x 10 overlap at x = 4
+    assert r.first_hit[0] == 3  # touching faces (x = 10) are no interference
+    assert r.worst_pose[0] == 4
+    np.testing.assert_allclose(r.where_mm[0], (2.0, 0.0, 0.0), atol=1e-4)
+    assert r.min_clearance_mm[0] == 0.0
+
+
+def test_containment_is_caught_although_fcl_misses_it(engine):
+    # the small box entirely inside the big one: no surface contact, fcl reports nothing
+    r = engine.sweep(_poses([50.0]), (PairSpec(0, 2, False),), clearance_mm=0.0, volume_tol_mm3=0.5)
+    assert r.max_volume_mm3[0] == pytest.approx(8.0, abs=1e-4)
+
+
+def test_clearance_of_separate_parts(engine):
+    r = engine.sweep(_poses([11.5, 10.7, 40.0]), (PairSpec(0, 1, True),), clearance_mm=2.0, volume_tol_mm3=0.5)
+    assert r.max_volume_mm3[0] == 0.0
+    assert r.min_clearance_mm[0] == pytest.approx(0.7, abs=1e-6)
+    r2 = engine.sweep(_poses([40.0]), (PairSpec(0, 1, True),), clearance_mm=2.0, volume_tol_mm3=0.5)
+    assert math.isinf(r2.min_clearance_mm[0])
+
+
+def test_sweep_invariant_under_rigid_transform(engine):
+    rng = np.random.default_rng(7)
+    P = _poses(np.linspace(14.0, 3.0, 9), x_s=4.5)
+    pairs = (PairSpec(0, 1, True), PairSpec(0, 2, True), PairSpec(1, 2, True))
+    r0 = engine.sweep(P, pairs, clearance_mm=1.0, volume_tol_mm3=0.5)
+    for _ in range(3):
+        T = _rigid(rng)
+        r1 = engine.sweep(np.einsum("ab,imbc->imac", T, P), pairs, clearance_mm=1.0, volume_tol_mm3=0.5)
+        np.testing.assert_allclose(r1.max_volume_mm3, r0.max_volume_mm3, rtol=1e-4, atol=1e-3)
+        np.testing.assert_array_equal(r1.first_hit, r0.first_hit)
+
+
+def test_nan_poses_are_skipped(engine):
+    P = _poses([4.0, 4.0])
+    P[:, 0] = np.nan
+    r = engine.sweep(P, (PairSpec(0, 1, True),), clearance_mm=1.0, volume_tol_mm3=0.5)
+    assert r.first_hit[0] == 1
+
+
+def test_refined_grid_bounds_every_point_step():
+    # a 100 mm bar rotating about one end by 1 rad: its tip moves 100 mm
+    corners = np.array([[[x, y, z] for x in (0.0, 100.0) for y in (-1.0, 1.0) for z in (-1.0, 1.0)]])
+
+    def fn(q):
+        c, s = np.cos(q), np.sin(q)
+        T = np.tile(np.eye(4), (q.size, 1, 1))
+        T[:, 0, 0], T[:, 0, 1], T[:, 1, 0], T[:, 1, 1] = c, -s, s, c
+        return {"bar": T}
+
+    for tol in (2.0, 0.5):
+        q, P = motion.sample_mode(fn, corners, ("bar",), 0.0, 1.0, tol_mm=tol, n_coarse=8)
+        step = motion.max_corner_step(corners, P)
+        assert step.max() <= tol / 2 + 1e-9
+        assert q[0] == 0.0 and q[-1] == 1.0 and np.all(np.diff(q) > 0)
+
+
+def test_penalty_zero_iff_pass_and_monotone():
+    vals = np.linspace(0.0, 3.0, 31)  # a wall thickness sweeping past the 1.2 mm limit
+    pens = [pen.make_check("min_wall", v, 1.2, "mm", sense="min", reason=FailureReason.WALL_TOO_THIN).penalty
+            for v in vals]
+    assert all(np.diff(pens) <= 0)  # thicker is never worse
+    assert all(p == 0 for p, v in zip(pens, vals, strict=True) if v >= 1.2)
+    assert all(p >= 1 for p, v in zip(pens, vals, strict=True) if v < 1.2)
+    c = pen.make_check("self_intersection", float("nan"), 0.5, "mm^3", sense="max",
+                       reason=FailureReason.SELF_INTERSECTION)
+    assert not c.passed and math.isfinite(c.penalty) and c.reason is FailureReason.SELF_INTERSECTION
+    assert pen.make_check("part_clearance", math.inf, 0.2, "mm", sense="min",
+                          reason=FailureReason.PART_CLEARANCE).passed
