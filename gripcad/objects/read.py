@@ -152,7 +152,8 @@ def read_mesh(path: str | os.PathLike, units: str = "mm") -> RawMesh:
 
     extent = float(np.ptp(mesh.vertices, axis=0).max())
     if not SIZE_LIMITS.min_mm <= extent <= SIZE_LIMITS.max_mm:
-        raise DataError(f"{path} is {extent / MM_PER[units]:.4g} {units} ({extent:.4g} mm) across, implausible "
+        in_mm = "" if units == "mm" else f" ({extent:.4g} mm)"
+        raise DataError(f"{path} is {extent / MM_PER[units]:.4g} {units}{in_mm} across, implausible "
                         f"for a graspable object in {units}: {_suggest_unit(extent, units)}")
     return RawMesh(np.asarray(mesh.vertices, dtype=np.float64), np.asarray(mesh.faces, dtype=np.int64),
                    n_file_v, n_file_f, units, tuple(warnings))
