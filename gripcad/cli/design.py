@@ -6,7 +6,6 @@ scheduler). Ctrl-C keeps the last generation's checkpoint and exits 130 with the
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import re
 import sys
@@ -14,7 +13,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from gripcad.cli._common import info
+from gripcad.cli._common import add_object_options, info, object_options
 from gripcad.errors import UserError
 
 METRICS = ("gravity", "ferrari-canny")
@@ -38,6 +37,10 @@ class DesignOptions:
     popsize: int = 15  # scipy's default and the paper's: population = 15 x n_vars
     seed: int = 0
     bounds: tuple[tuple[str, float, float], ...] = ()  # --bound NAME=LO:HI overrides
+    object_units: str = "mm"  # the shared object options (gripcad.cli._common.add_object_options)
+    object_scale: float | None = None
+    object_width_mm: float = 85.0
+    object_mass_kg: float = 0.25
 
     def to_json(self) -> dict:
         d = dataclasses.asdict(self)
@@ -59,8 +62,7 @@ def add_parser(subparsers):
     p = subparsers.add_parser(
         "design", help="optimise a gripper for objects (differential evolution over real CAD candidates)",
         description="Optimise an adaptive gripper for EGAD objects with differential evolution: each candidate "
-                    "is built as CAD, checked for feasibility and scored by grasps on the true meshes.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+                    "is built as CAD, checked for feasibility and scored by grasps on the true meshes.")
     p.add_argument("--objects", nargs="+", metavar="OBJ", help="EGAD names (E1 F1) or mesh files")
     p.add_argument("--template", default=None, help="template name or folder (default robotiq_like)")
     p.add_argument("--asymmetric", action="store_const", const=True, default=None,
@@ -78,10 +80,10 @@ def add_parser(subparsers):
     p.add_argument("--quick", action="store_true",
                    help=f"small demo preset (~1 min): {', '.join(f'{k}={v}' for k, v in QUICK.items())}")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.add_argument("--out", default="out", help="output root; the run goes to OUT/stl/RUN_NAME")
+    p.add_argument("--out", default="out", help="output root (default out); the run goes to OUT/stl/RUN_NAME")
     p.add_argument("--run-name", default=None, help="run folder name (default from objects, metric, seed)")
     p.add_argument("--resume", default=None, metavar="RUN_DIR", help="continue the run in RUN_DIR")
-    p.add_argument("--egad-dir", default=None, help="folder of the EGAD meshes (else GRIPCAD_EGAD_DIR/cache)")
+    add_object_options(p)
     return p
 
 
@@ -111,6 +113,12 @@ def _explicit(args) -> dict:
         d["mode"] = "asymmetric"
     if args.bound is not None:
         d["bounds"] = _parse_bounds(args.bound)
+    oo = object_options(args)  # validates the values
+    defaults = DesignOptions(objects=())
+    for k, v in (("object_units", oo.units), ("object_scale", oo.scale), ("object_width_mm", oo.width_mm),
+                 ("object_mass_kg", oo.mass_kg)):
+        if v != getattr(defaults, k):
+            d[k] = v
     return d
 
 
@@ -168,6 +176,10 @@ def _equivalent_command(o: DesignOptions) -> list[str]:
         cmd.append("--asymmetric")
     for n, lo, hi in o.bounds:
         cmd += ["--bound", f"{n}={lo:g}:{hi:g}"]
+    d = DesignOptions(objects=())
+    for k in ("object_units", "object_scale", "object_width_mm", "object_mass_kg"):
+        if getattr(o, k) != getattr(d, k):
+            cmd += ["--" + k.replace("_", "-"), str(getattr(o, k))]
     return cmd
 
 
@@ -214,7 +226,8 @@ def _prepare_and_run(args, client, t_start) -> int:
     from gripcad.templates import load_template
 
     info(f"loading {len(opts.objects)} object(s) and template {opts.template}", quiet=args.quiet)
-    objects = tuple(load_object(o, egad_dir=args.egad_dir) for o in opts.objects)
+    objects = tuple(load_object(o, egad_dir=args.egad_dir, units=opts.object_units, scale=opts.object_scale,
+                                width_mm=opts.object_width_mm, mass_kg=opts.object_mass_kg) for o in opts.objects)
     tpl = load_template(opts.template)
     if opts.mode not in tpl.DESIGN_VARIABLES:
         raise DesignError(f"template {tpl.NAME} has no {opts.mode} design variables")

@@ -227,7 +227,7 @@ class DesignProblem:
         return {
             "template": self.template_name,
             "mode": self.mode,
-            "objects": [{"name": o.name, "key": o.key} for o in self.objects],
+            "objects": [{"name": o.name, "key": o.key, "mass_kg": o.mass_kg} for o in self.objects],
             "grasp": dataclasses.asdict(self.grasp),
             "resolution_mm": self.resolution_mm,
             "names": list(self.names),
