@@ -188,9 +188,11 @@ def collect(run_dir=None, *, template=None, params=None, feasibility=None, bom=N
             history = tuple(read(rd / "history.jsonl"))
         evaluation = evaluation if evaluation is not None else _read_json(rd / "evaluation.json", notes)
         if feasibility is None:
-            feas = _read_json(rd / "feasibility.json", notes)
-            if feas is not None:
-                feasibility = feas.get("checks")
+            for name in ("constraints.json", "feasibility.json"):
+                feas = _read_json(rd / name, notes)
+                if feas is not None:
+                    feasibility = feas.get("checks")
+                    break
         if bom is None:
             bom = _read_json(rd / "bom.json", notes)
     rows = None
@@ -211,6 +213,7 @@ def collect(run_dir=None, *, template=None, params=None, feasibility=None, bom=N
                 except (OSError, ValueError) as exc:
                     notes.append(f"{name} could not be read ({exc})")
                 break
+    evaluation = normalise_evaluation(evaluation)
     if feasibility is not None and not isinstance(feasibility, (list, tuple)):
         feasibility = [c.as_dict() for c in feasibility.checks]
     return ReportData(
@@ -219,6 +222,37 @@ def collect(run_dir=None, *, template=None, params=None, feasibility=None, bom=N
         constraint_pictures=tuple(constraint_pictures), jaw_gap=jaw_gap, evaluation=evaluation,
         grasp_pictures=tuple(grasp_pictures), history=history, bom=bom, run=run, notes=tuple(notes),
     )
+
+
+#: evaluation.json column names (gripcad.optimise.outputs.table_one) -> the report's design names
+_EVAL_COLUMNS = {"parallel_jaw": "parallel_jaw", "baseline_adaptive": "baseline", "optimised_adaptive": "optimised"}
+
+
+def normalise_evaluation(ev):
+    """``{"designs": {design: {"objects": {name: {"best", "top_k"}}}}}`` from ``design``'s evaluation.json
+    (``columns`` -> ``{best: {obj: Q}, top_k: {obj: Q}}``), or ``ev`` unchanged if it already has that form."""
+    if not isinstance(ev, dict) or "columns" not in ev:
+        return ev
+    designs = {}
+    for col, short in _EVAL_COLUMNS.items():
+        c = ev["columns"].get(col) or {}
+        if not c.get("available", False):
+            continue
+        names = set(c.get("best", {})) | set(c.get("top_k", {}))
+        designs[short] = {"objects": {o: {"best": c.get("best", {}).get(o), "top_k": c.get("top_k", {}).get(o)}
+                                      for o in names}}
+    return {"designs": designs, "metric": ev.get("metric"), "lower_is_better": ev.get("lower_is_better")}
+
+
+def _git_hash() -> str | None:
+    import subprocess
+
+    try:
+        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(__file__).parent, capture_output=True,
+                             text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() or None if out.returncode == 0 else None
 
 
 # --------------------------------------------------------------------------------------------- build
@@ -312,13 +346,21 @@ def build(data: ReportData) -> tuple[str, dict]:
                                  ln["filament_m"]) for ln in data.bom["lines"]])
     else:
         missing.append("BOM: no export data")
-    run = data.run or {}
-    repro_keys = ("command", "seed", "git_hash", "template", "objects", "started_utc", "versions", "timings")
+    run = dict(data.run or {})
+    if isinstance(run.get("command"), list):
+        import shlex
+
+        run["command"] = shlex.join(str(a) for a in run["command"])
     if data.run is None:
         missing.append("reproducibility: no run.json")
+    if not run.get("git_hash"):
+        run["git_hash_at_report"] = _git_hash()
+        missing.append("git hash of the run: not recorded in run.json (the report's own checkout is shown)")
+    repro_keys = ("command", "seed", "git_hash", "git_hash_at_report", "template", "objects", "generations",
+                  "nfev", "versions", "timings_s", "timings")
     tables["reproducibility"] = _table(("key", "value"), [
-        (k, json.dumps(run[k], sort_keys=True) if isinstance(run.get(k), (dict, list)) else run.get(k))
-        for k in repro_keys])
+        (k, json.dumps(run[k], sort_keys=True) if isinstance(run[k], (dict, list)) else run[k])
+        for k in repro_keys if k in run])
     doc = {
         "title": data.title,
         "generated_utc": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),

@@ -39,14 +39,15 @@ def _run_folder(tmp_path: Path) -> Path:
                           "scores": {}, "top_k": {}, "timings": {}})
     (rd / "history.jsonl").write_text("".join(json.dumps(ln) + "\n" for ln in lines))
     (rd / "run.json").write_text(json.dumps({
-        "command": "gripcad design --objects E1 '<F1>'", "seed": 1234, "git_hash": "abc123",
-        "versions": {"gripcad": "0.1", "cadquery": "2.8"}, "timings": {"total_s": 12.5}, "objects": ["E1"]}))
-    (rd / "evaluation.json").write_text(json.dumps({"designs": {
-        "parallel_jaw": {"objects": {"E1": {"best": 3.2, "top_k": 3.6}, "<b>x&y</b>": {"best": None, "top_k": 9.0}}},
-        "baseline": {"objects": {"E1": {"best": 2.6, "top_k": 2.9}}},
-        "optimised": {"objects": {"E1": {"best": 2.4123456789, "top_k": 2.5}}}}}))
+        "command": ["gripcad", "design", "--objects", "E1", "<F1>"], "seed": 1234, "git_hash": "abc123",
+        "versions": {"gripcad": "0.1", "cadquery": "2.8"}, "timings_s": {"optimise_wall": 12.5}}))
+    # the format gripcad.optimise.outputs.table_one writes
+    (rd / "evaluation.json").write_text(json.dumps({"metric": "gravity", "lower_is_better": True, "columns": {
+        "parallel_jaw": {"available": True, "best": {"E1": 3.2, "<b>x&y</b>": None}, "top_k": {"E1": 3.6}},
+        "baseline_adaptive": {"available": True, "best": {"E1": 2.6}, "top_k": {"E1": 2.9}},
+        "optimised_adaptive": {"available": True, "best": {"E1": 2.4123456789}, "top_k": {"E1": 2.5}}}}))
     (rd / "params.toml").write_text('palm_width_mm = 21.5\nproximal_mm = 57.0\nname = "a<script>b"\n')
-    (rd / "feasibility.json").write_text(json.dumps({"checks": [
+    (rd / "constraints.json").write_text(json.dumps({"checks": [
         {"name": "jaw_closure", "value": 0.8, "limit": 1.0, "unit": "mm", "margin": 0.2, "passed": True,
          "skipped": False, "penalty": 0.0, "detail": "gap <= limit"},
         {"name": "wall", "value": 0.6, "limit": 1.2, "unit": "mm", "margin": -0.6, "passed": False,
