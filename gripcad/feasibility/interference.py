@@ -16,8 +16,8 @@ import numpy as np
 from gripcad.feasibility.printability import geometry_hash
 from gripcad.feasibility.validity import manifold_of
 
-#: manifold3d volumes are computed at most this many poses per pair (the first colliding poses and the worst
-#: by AABB overlap); the graded measure is the max over them. Bounds the cost of very bad designs.
+#: manifold3d volumes are computed at most at this many colliding poses per pair (spread evenly over them, the
+#: first and the last included); the graded measure is the max over them. Bounds the cost of very bad designs.
 MAX_VOLUME_EVALS_PER_PAIR = 6
 
 _GEOM_CACHE: OrderedDict[str, _PartGeometry] = OrderedDict()
@@ -156,7 +156,6 @@ class InterferenceEngine:
         near = np.all(gap <= margin, axis=2)  # (P, m); NaN compares False -> unreachable poses skipped
         contain = (np.all(lo[ia] <= lo[ib], axis=2) & np.all(hi[ia] >= hi[ib], axis=2)) | (
             np.all(lo[ib] <= lo[ia], axis=2) & np.all(hi[ib] >= hi[ia], axis=2))
-        overlap_amount = np.prod(np.clip(-gap, 0.0, None), axis=2)  # (P, m) AABB overlap volume
         req, n_fcl, n_man = fcl.CollisionRequest(), 0, 0
         for p in range(P):
             ks = np.flatnonzero(near[p])
@@ -180,14 +179,10 @@ class InterferenceEngine:
                             where[p], worst[p] = pt, k
             if not hits:
                 continue
+            # a frame-invariant choice: evenly spread over the colliding poses, first and last included
             hits = np.asarray(hits)
-            pick = list(hits[: MAX_VOLUME_EVALS_PER_PAIR // 2])
-            by_overlap = hits[np.argsort(-overlap_amount[p, hits])]
-            for k in by_overlap:
-                if len(pick) >= MAX_VOLUME_EVALS_PER_PAIR:
-                    break
-                if k not in pick:
-                    pick.append(k)
+            pick = np.unique(hits[np.round(np.linspace(0, hits.size - 1, min(hits.size, MAX_VOLUME_EVALS_PER_PAIR)))
+                                  .astype(np.int64)])
             for k in sorted(pick):
                 vol, c = self.intersection(i, j, poses[i, k], poses[j, k])
                 n_man += 1

@@ -1,0 +1,188 @@
+"""evaluate() end to end on a toy two-jaw gripper of boxes (no CAD kernel): the clean toy passes every check,
+each hand-broken toy fails the right check with a positive violation, skipped checks, rigid invariance,
+and a penalty that grows with the violation."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+import trimesh
+
+from gripcad.errors import FailureReason
+from gripcad.feasibility import FeasibilityConfig, evaluate_full
+
+
+@dataclass(frozen=True)
+class ToyParams:
+    palm_mm: float = 110.0  # base width along x
+    finger_t_mm: float = 4.0  # finger thickness along x (the wall)
+    finger_len_mm: float = 60.0
+    travel_mm: float = 52.0  # each jaw's travel over the driver range
+    knuckle_mm: float = 0.0  # inward bump at the finger root; > pad protrusion makes the jaws collide first
+    joint_clearance_mm: float = 0.35
+    torque_ratio: float = 0.02  # N per N*mm
+
+
+PAD_T = 2.0
+Q_MAX = 1.0
+
+
+class ToyKin:
+    """Jaws translating along x: right jaw inner pad face at x = g(q)/2 with g(0) = 2 * (palm/2 - ...)."""
+
+    ok, reason, message = True, FailureReason.NONE, ""
+    fingers = ("left", "right")
+    q_limits_rad = (0.0, Q_MAX)
+    curl_limit_rad = 0.6
+
+    def __init__(self, p: ToyParams):
+        self.p = p
+        self.x_open = 0.5 * p.palm_mm - 0.5 * p.finger_t_mm  # finger centre at q = 0
+        ins = [SimpleNamespace(name="base", part="base", finger=None, link="base")]
+        joints = []
+        for f in self.fingers:
+            ins.append(SimpleNamespace(name=f"{f}.finger", part="finger", finger=f, link="proximal"))
+            ins.append(SimpleNamespace(name=f"{f}.pad", part="pad", finger=f, link="distal"))
+            joints.append(SimpleNamespace(a_instance="base", b_instance=f"{f}.finger", pin_instance=None,
+                                          clearance_mm=p.joint_clearance_mm))
+            joints.append(SimpleNamespace(a_instance=f"{f}.finger", b_instance=f"{f}.pad", pin_instance=None,
+                                          clearance_mm=p.joint_clearance_mm))
+            if p.knuckle_mm > 0:
+                ins.append(SimpleNamespace(name=f"{f}.knuckle", part="knuckle", finger=f, link="proximal"))
+        self.instances = tuple(ins)
+        self.joints = tuple(joints)
+        self.link_roles = {"base": "ground", "proximal": "proximal", "distal": "distal"}
+
+    def _xc(self, q):
+        return self.x_open - self.p.travel_mm * np.asarray(q, dtype=np.float64) / Q_MAX
+
+    def jaw_gap_mm(self, q):
+        return 2.0 * (self._xc(q) - 0.5 * self.p.finger_t_mm - PAD_T)
+
+    def servo_from_driver_rad(self, q):
+        return 1.5 * np.asarray(q, dtype=np.float64)
+
+    def driver_torque_ratio(self, q):
+        return np.full(np.shape(q), self.p.torque_ratio)
+
+    def assembly_poses(self, qd, qs=None):
+        qd = np.atleast_1d(np.asarray(qd, dtype=np.float64))
+        qs = qd if qs is None else np.atleast_1d(np.asarray(qs, dtype=np.float64))
+        m = qd.size
+        out = {"base": np.tile(np.eye(4), (m, 1, 1))}
+        for f, sgn in (("right", 1.0), ("left", -1.0)):
+            xc = sgn * self._xc(qs)
+            T = np.tile(np.eye(4), (m, 1, 1))
+            T[:, 0, 0] = T[:, 1, 1] = sgn  # left jaw = right jaw turned by pi about z
+            T[:, 0, 3] = xc
+            out[f"{f}.finger"] = T
+            out[f"{f}.knuckle"] = T
+            # the pad hinges inward about the fingertip's inner edge h by the curl angle qd - qs
+            a = qd - qs
+            h = np.array([-0.5 * self.p.finger_t_mm, 0.0, self.p.finger_len_mm])
+            R = np.tile(np.eye(4), (m, 1, 1))
+            c, s = np.cos(a), np.sin(a)
+            R[:, 0, 0], R[:, 0, 2], R[:, 2, 0], R[:, 2, 2] = c, s, -s, c
+            R[:, :3, 3] = h - np.einsum("mab,b->ma", R[:, :3, :3], h)
+            out[f"{f}.pad"] = T @ R
+        return out
+
+
+def _mesh(ext, centre):
+    b = trimesh.creation.box(ext)
+    b.apply_translation(centre)
+    return SimpleNamespace(name="", vertices=np.asarray(b.vertices), faces=np.asarray(b.faces, dtype=np.int64))
+
+
+def toy_build(p: ToyParams):
+    t, L = p.finger_t_mm, p.finger_len_mm
+    meshes = {
+        "base": _mesh((p.palm_mm, 30.0, 10.0), (0.0, 0.0, -5.0)),
+        "finger": _mesh((t, 20.0, L), (0.0, 0.0, 0.5 + L / 2)),
+        # the pad sits on the finger's inner face (x = -t/2), 0.4 mm clear of it
+        "pad": _mesh((PAD_T - 0.4, 20.0, 20.0), (-0.5 * t - 0.4 - 0.5 * (PAD_T - 0.4), 0.0, L - 10.0)),
+    }
+    if p.knuckle_mm > 0:
+        meshes["knuckle"] = _mesh((p.knuckle_mm, 20.0, 6.0), (-0.5 * t - 0.5 * p.knuckle_mm - 0.4, 0.0, 5.0))
+    parts = tuple(SimpleNamespace(name=n, quantity=1 if n == "base" else 2, material="PLA", printed=True)
+                  for n in meshes)
+    build = SimpleNamespace(ok=True, reason=FailureReason.NONE, message="", solids={}, parts=parts, build_s=0.0)
+    return build, meshes
+
+
+TOY = SimpleNamespace(kinematics=ToyKin)
+
+
+def run(p: ToyParams, cfg=None, **kw):
+    build, meshes = toy_build(p)
+    return evaluate_full(TOY, p, config=cfg, build=build, meshes=meshes, **kw)
+
+
+CFG = FeasibilityConfig(required_stroke_mm=80.0, min_part_clearance_mm=0.2)
+
+
+def test_clean_toy_passes_every_check():
+    ev = run(ToyParams(), CFG)
+    rep = ev.report
+    assert rep.feasible, rep.message
+    assert rep.penalty == 0.0 and rep.reason is FailureReason.NONE
+    assert not any(c.skipped for c in rep.checks)
+    assert rep.check("jaw_stroke").value == pytest.approx(2 * (55.0 - 2.0 - 2.0 - 2.0), abs=1e-6)
+    assert rep.check("jaw_closure").value <= CFG.closing_gap_mm
+    assert rep.check("min_wall").value == pytest.approx(PAD_T - 0.4, abs=1e-3)  # the pad
+    assert rep.n_poses["parallel"] > 20 and rep.n_poses["encompassing"] > 4
+
+
+@pytest.mark.parametrize("change, check, reason", [
+    ({"finger_t_mm": 0.5}, "min_wall", FailureReason.WALL_TOO_THIN),
+    ({"palm_mm": 300.0, "travel_mm": 110.0}, "bed_fit", FailureReason.BED_FIT),
+    ({"knuckle_mm": 6.0}, "jaw_closure", FailureReason.JAWS_CANNOT_CLOSE),
+    ({"travel_mm": 40.0}, "jaw_closure", FailureReason.JAWS_CANNOT_CLOSE),  # pads can never meet
+    ({"joint_clearance_mm": 0.1}, "pin_clearance", FailureReason.PIN_CLEARANCE),
+    ({"torque_ratio": 0.005}, "grip_force", FailureReason.GRIP_FORCE),
+])
+def test_broken_toys_fail_the_right_check(change, check, reason):
+    rep = run(dataclasses.replace(ToyParams(), **change), CFG, full=True).report
+    c = rep.check(check)
+    assert not c.passed and not c.skipped and c.violation > 0 and c.reason is reason
+    assert not rep.feasible and rep.penalty > 0 and np.isfinite(rep.penalty)
+
+
+def test_jaws_passing_through_each_other_is_self_intersection():
+    # knuckles meet first; the parallel sweep runs on to where the pads touch, so they overlap by volume
+    rep = run(dataclasses.replace(ToyParams(), knuckle_mm=6.0), CFG, full=True).report
+    c = rep.check("self_intersection")
+    assert not c.passed and c.value > 100.0
+    assert any({f.a, f.b} == {"left.knuckle", "right.knuckle"} for f in rep.interferences)
+
+
+def test_cheap_failure_skips_expensive_checks():
+    rep = run(dataclasses.replace(ToyParams(), finger_t_mm=0.5), CFG).report
+    for name in ("self_intersection", "part_clearance", "jaw_closure"):
+        assert rep.check(name).skipped and rep.check(name).penalty > 0
+    assert rep.reason is FailureReason.WALL_TOO_THIN
+
+
+def test_rigid_transform_of_whole_assembly_changes_nothing():
+    rng = np.random.default_rng(11)
+    p = dataclasses.replace(ToyParams(), knuckle_mm=5.0)
+    base = run(p, CFG, full=True).report
+    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    q[:, 0] *= np.sign(np.linalg.det(q))
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = q, rng.uniform(-300, 300, 3)
+    moved = run(p, CFG, full=True, world=T).report
+    for a, b in zip(base.checks, moved.checks, strict=True):
+        assert a.passed == b.passed, a.name
+        assert b.value == pytest.approx(a.value, rel=1e-3, abs=1e-3), a.name
+
+
+def test_penalty_grows_with_interference():
+    pens = [run(dataclasses.replace(ToyParams(), knuckle_mm=k), CFG, full=True).report.penalty
+            for k in (1.3, 3.0, 4.5, 6.0, 8.0, 10.0)]
+    assert pens[0] == 0.0
+    assert all(b > a for a, b in zip(pens[1:], pens[2:], strict=False)), pens
