@@ -12,7 +12,7 @@ or Dask ``scatter(broadcast=True)``) and then evaluates quantised design vectors
     def fingerprint(self) -> dict            # JSON-able; a checkpoint only resumes a matching problem
 
 :class:`DesignProblem` is the real pipeline. Each collaborator is called through ONE adapter function
-below (``_load_template``, ``_kinematics``, ``_feasibility``, ``_build_meshes``, ``_grasp_score``), so a
+below (``_load_template``, ``_feasibility`` (kinematics + build + checks), ``_grasp_score``), so a
 change in another module's API is absorbed in one place.
 """
 
@@ -128,34 +128,28 @@ def _load_template(name: str):
     return load_template(name)
 
 
-def _kinematics(template, params):
-    """Adapter: the template's pure-numpy kinematics (cheap check before any CAD)."""
-    return template.kinematics(params)
-
-
 def _feasibility(template, params):
-    """Adapter: the feasibility engineer's checks -> FeasibilityReport(feasible, penalty, reason, ...)."""
+    """Adapter: the feasibility engineer's checks on the true meshes, building the design once.
+
+    Returns ``gripcad.feasibility.evaluate.Evaluation``: ``.report`` (FeasibilityReport: feasible, penalty,
+    reason, message, timings_s), ``.kinematics``, ``.build`` and ``.meshes`` ({part: PartMesh}) for grasping.
+    Cheap checks run first; the expensive motion checks are skipped once a cheap one fails.
+    """
     from gripcad import feasibility
 
-    return feasibility.evaluate(template, params)
+    return feasibility.evaluate_full(template, params, fidelity="optimiser")
 
 
-def _build_meshes(template, params):
-    """Adapter: CAD build + tessellation -> (BuildResult, dict[str, PartMesh])."""
-    from gripcad import cad
-
-    build = template.build(params, fidelity="optimiser")
-    if not build.ok:
-        return build, {}
-    return build, cad.mesh_parts(build, "optimiser")
+#: feasibility timing stages that are CAD work (the rest count as checks)
+_CAD_STAGES = ("build", "tessellate")
 
 
 def _grasp_score(kin, meshes, grasp_object, settings: GraspSettings):
     """Adapter: the grasp engineer's per-object quality -> (best Q, top-k Q, closing_s, metric_s)."""
     from gripcad.grasp import quality
+    from gripcad.grasp.config import GraspConfig
 
-    cfg_cls = getattr(quality, "QualityConfig", None) or quality.GraspConfig
-    cfg = cfg_cls(metric=settings.metric, n_grasps=settings.n_grasps, top_k=settings.top_k, seed=settings.seed)
+    cfg = GraspConfig(metric=settings.metric, n_grasps=settings.n_grasps, top_k=settings.top_k, seed=settings.seed)
     score = quality.evaluate_design(kin, meshes, grasp_object, cfg)
     t = getattr(score, "timings", None)
     closing_s = float(getattr(t, "closing_s", 0.0)) if t is not None else 0.0
@@ -252,19 +246,13 @@ def evaluate_params(tpl, params, objects, grasp: GraspSettings, *, x=(), names=(
                                reason=reason, message=message,
                                timings=Timings(total_s=time.perf_counter() - t0, **t))
 
-    tc = time.perf_counter()
-    kin = _kinematics(tpl, params)
-    if not kin.ok:
-        return fail(kin.reason, obj_mod.PENALTY_CAP / 10, kin.message, checks_s=time.perf_counter() - tc)
-    report = _feasibility(tpl, params)
-    checks_s = time.perf_counter() - tc
+    ev = _feasibility(tpl, params)
+    report = ev.report
+    build_s = sum(t for stage, t in report.timings_s if stage in _CAD_STAGES)
+    checks_s = sum(t for stage, t in report.timings_s if stage not in _CAD_STAGES)
     if not report.feasible:
-        return fail(report.reason, float(report.penalty), getattr(report, "message", ""), checks_s=checks_s)
-    tb = time.perf_counter()
-    build, meshes = _build_meshes(tpl, params)
-    build_s = time.perf_counter() - tb
-    if not build.ok:
-        return fail(build.reason, obj_mod.PENALTY_CAP / 10, build.message, checks_s=checks_s, build_s=build_s)
+        return fail(report.reason, float(report.penalty), report.message, checks_s=checks_s, build_s=build_s)
+    kin, meshes = ev.kinematics, ev.meshes
     scores, tops, closing_s, metric_s = [], [], 0.0, 0.0
     for o in objects:
         best, top, cs, ms = _grasp_score(kin, meshes, o, grasp)

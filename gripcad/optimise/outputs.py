@@ -15,6 +15,8 @@ from gripcad import atomic
 from gripcad.optimise import objective as obj_mod
 from gripcad.optimise.candidate import CandidateResult, GraspSettings, evaluate_params
 
+#: Fidelity of the exported parts and of the winner's re-check (gripcad.cad.TESSELLATION).
+EXPORT_FIDELITY = "print"
 #: Template of the parallel-jaw column of Table I.
 PARALLEL_JAW_TEMPLATE = "baxter_parallel"
 
@@ -33,10 +35,10 @@ def _write_parts(run_dir: Path, tpl, params) -> list[Path]:
     from gripcad import cad
     from gripcad.export.stl import write_stl
 
-    build = tpl.build(params, fidelity="export")
+    build = tpl.build(params, fidelity=EXPORT_FIDELITY)
     if not build.ok:
         return []
-    meshes = cad.mesh_parts(build, "export")
+    meshes = cad.mesh_parts(build, EXPORT_FIDELITY)
     out = []
     for name, m in sorted(meshes.items()):
         path = run_dir / f"{name}.stl"
@@ -49,7 +51,7 @@ def _constraint_report(run_dir: Path, tpl, params) -> tuple[object, list[Path]]:
     """Adapter: re-check the winner and write ``constraints.json`` (+ ``.html`` when the report writer exists)."""
     from gripcad import feasibility
 
-    report = feasibility.evaluate(tpl, params)
+    report = feasibility.evaluate(tpl, params, fidelity=EXPORT_FIDELITY, full=True)
     paths = [run_dir / "constraints.json"]
     atomic.write_json(paths[0], report.as_dict())
     try:
