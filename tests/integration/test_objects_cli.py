@@ -76,3 +76,15 @@ def test_list_grid_marks_missing_and_modified(tmp_path, egad_dir, capsys):
     assert row["E"] == ["E0.", "E1+", "E2.", "E3.", "E4.", "E5.", "E6."]
     assert row["F"][1] == "F1!" and row["A"] == [f"A{d}." for d in range(7)]
     assert "gripcad objects fetch" in lines[-1]
+
+
+def test_no_cad_kernel_and_lazy_trimesh(egad_dir):
+    """Importing the library costs nothing heavy; loading E1 never imports cadquery/OCP."""
+    import subprocess
+    import sys
+
+    code = ("import sys; import gripcad.objects, gripcad.cli.objects; assert 'trimesh' not in sys.modules; "
+            f"o = gripcad.objects.load_object('E1', egad_dir={str(egad_dir)!r}); "
+            "assert o.n_faces == 13086; print(sorted(m for m in ('cadquery', 'OCP') if m in sys.modules))")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert res.stdout.strip() == "[]"
