@@ -50,6 +50,9 @@ def _prepare(path: str, sha: str, name: str, egad: bool, units: str, scale: floa
     src_v = np.asarray(mesh.vertices, dtype=np.float64)
     v = (src_v - facts.com_mm) * choice.scale
     out = trimesh.Trimesh(v, np.asarray(mesh.faces), process=False)
+    # shared by every user of the per-process cache: refuse in-place edits (copy() the mesh to transform it)
+    out.vertices.flags.writeable = False
+    out.faces.flags.writeable = False
     s = choice.scale
     return GraspObject(
         name=name, source=path, sha256=sha, mesh=out, scale=s, scale_method=choice.method,

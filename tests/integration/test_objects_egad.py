@@ -64,6 +64,9 @@ def test_scale_overrides(egad_dir):
 
 def test_cached_per_process(egad_dir):
     a = load_object("E1", egad_dir=egad_dir)
+    with pytest.raises(ValueError):  # the cached mesh is shared: in-place edits are refused
+        a.mesh.vertices += 1.0
+    assert a.mesh.copy().apply_translation([1.0, 0.0, 0.0]).bounds[0, 0] == pytest.approx(a.mesh.bounds[0, 0] + 1.0)
     assert load_object("E1", egad_dir=str(egad_dir)) is a
     assert load_object(egad_dir / "E1.obj").key == a.key  # by path: same bytes, same scale
 
