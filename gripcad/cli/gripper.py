@@ -1,0 +1,125 @@
+"""``gripcad gripper``: drive the printed gripper over serial (or a simulated one with --simulate / loop://)."""
+
+from __future__ import annotations
+
+import argparse
+
+from gripcad.cli._common import add_json_flag, info, print_json
+
+#: ports that mean "the simulated device" (pyserial's loop:// would only echo our own commands back)
+SIMULATED_PORTS = ("loop://",)
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "gripper", help="drive the printed gripper over serial (open, close, width, status, calibrate, ping)",
+        description="Drive the printed gripper (gripcad_servo firmware, firmware/gripcad_servo/README.md). "
+                    "Widths go through the design's own kinematics and the device's pulse calibration. "
+                    "--simulate (or --port loop://) runs against a simulated device.")
+    where = p.add_mutually_exclusive_group(required=True)
+    where.add_argument("--port", help="serial port or pyserial URL (/dev/ttyACM0, COM3, rfc2217://host:port); "
+                                      "loop:// = the simulated device")
+    where.add_argument("--simulate", action="store_true", help="run against the simulated device")
+    p.add_argument("--template", default="robotiq_like", help="template name or path (default: robotiq_like)")
+    p.add_argument("--params", metavar="FILE", help="params TOML of the printed design (default: the baseline)")
+    p.add_argument("--speed", type=int, default=None, help="ramp speed in positions/s (1..1020, default 255)")
+    p.add_argument("--timeout-s", type=float, default=None, help="reply timeout per try [s] (default 0.5)")
+    p.add_argument("--retries", type=int, default=None, help="extra tries per exchange (default 2)")
+    p.add_argument("--no-wait", action="store_true", help="return as soon as the move is accepted")
+    add_json_flag(p)
+    acts = p.add_subparsers(dest="action", metavar="ACTION", required=True)
+    acts.add_parser("open", help="open the jaws fully")
+    acts.add_parser("close", help="close the jaws fully")
+    w = acts.add_parser("width", help="move the pads WIDTH_MM apart")
+    w.add_argument("width_mm", type=float, metavar="MM")
+    acts.add_parser("status", help="position, pulse, moving flag, error code and the pad gap")
+    c = acts.add_parser("calibrate", help="store the open/closed pulse widths in EEPROM (neither: read them)")
+    c.add_argument("--open-us", type=int, default=None, help="pulse [us] at fully open (driver angle 0)")
+    c.add_argument("--closed-us", type=int, default=None, help="pulse [us] at fully closed (q_max)")
+    acts.add_parser("ping", help="check the link; prints the firmware version and the round trip")
+    return p
+
+
+def _params(args):
+    if not args.params:
+        return None
+    from gripcad import params as P
+    from gripcad.templates import load_template
+
+    tpl = load_template(args.template)
+    return P.load_toml(tpl.Params, args.params, tpl.PRESETS["baseline"], aliases=tpl.ALIASES)
+
+
+def run(args) -> int:
+    import contextlib
+
+    from gripcad.hardware import protocol
+    from gripcad.hardware.driver import Gripper
+
+    params = _params(args)
+    kwargs = {}
+    if args.timeout_s is not None:
+        kwargs["timeout_s"] = args.timeout_s
+    if args.retries is not None:
+        kwargs["retries"] = args.retries
+    if args.speed is not None:
+        kwargs["speed"] = args.speed
+    with contextlib.ExitStack() as stack:
+        port = args.port
+        if args.simulate or port in SIMULATED_PORTS:
+            from gripcad.hardware.simulator import PtyServer, SimulatedServo, WallClock
+
+            server = stack.enter_context(PtyServer(SimulatedServo(clock=WallClock())))
+            port = server.port
+            info("gripper: using the simulated device (its calibration lives only for this run)", quiet=args.json)
+        g = stack.enter_context(Gripper(port, params=params, template=args.template, **kwargs))
+        wait = not args.no_wait
+        out: dict = {"port": args.port or "simulated", "firmware": g.banner.version,
+                     "calibration": {"open_us": g.calibration.open_us, "closed_us": g.calibration.closed_us,
+                                     "source": g.banner.calibration_source}}
+        act = args.action
+        if act == "ping":
+            out["round_trip_s"] = g.ping()
+            _say(args, f"{protocol.FIRMWARE_NAME} {g.banner.version} answered in {out['round_trip_s'] * 1e3:.1f} ms")
+        elif act in ("open", "close"):
+            (g.open if act == "open" else g.close)(wait=wait)
+            out["status"] = _status(g)
+            _say(args, f"{act}: {_status_line(out['status'])}")
+        elif act == "width":
+            res = g.move_to_width(args.width_mm, wait=wait)
+            out["move"] = {"width_mm": res.width_mm, "position": res.position, "pulse_us": res.pulse_us,
+                           "expected_width_mm": res.expected_width_mm}
+            out["status"] = _status(g)
+            _say(args, f"width {res.width_mm:.2f} mm -> position {res.position} ({res.pulse_us:.0f} us, "
+                       f"{res.expected_width_mm:.2f} mm after quantisation); {_status_line(out['status'])}")
+        elif act == "status":
+            out["status"] = _status(g)
+            _say(args, _status_line(out["status"]))
+        elif act == "calibrate":
+            cal = g.calibrate(args.open_us, args.closed_us)
+            out["calibration"] = {"open_us": cal.open_us, "closed_us": cal.closed_us,
+                                  "source": "eeprom" if args.open_us is not None else
+                                  out["calibration"]["source"]}
+            _say(args, f"calibration: open {cal.open_us} us, closed {cal.closed_us} us"
+                       + (" (stored in EEPROM)" if args.open_us is not None else ""))
+        if args.json:
+            print_json(out)
+    return 0
+
+
+def _status(g) -> dict:
+    st = g.status()
+    return {"position": st.position, "pulse_us": st.pulse_us, "target": st.target, "moving": st.moving,
+            "attached": st.attached, "error": st.error.name, "error_code": int(st.error),
+            "width_mm": g.width_at(st.position)}
+
+
+def _status_line(st: dict) -> str:
+    return (f"position {st['position']}/255, {st['pulse_us']} us, gap {st['width_mm']:.2f} mm, "
+            f"{'moving' if st['moving'] else 'still'}, {'attached' if st['attached'] else 'detached'}, "
+            f"error {st['error']}")
+
+
+def _say(args, msg: str) -> None:
+    if not args.json:
+        print(msg)

@@ -1,0 +1,31 @@
+"""`gripcad gripper` in-process against the simulated device (--simulate / --port loop://)."""
+
+from __future__ import annotations
+
+import json
+
+from gripcad.cli import main
+
+
+def test_ping_and_calibrate_on_the_simulated_device(capsys):
+    assert main(["gripper", "--simulate", "ping"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("gripcad_servo 1.0.0 answered in ")
+    assert main(["gripper", "--port", "loop://", "--json", "calibrate", "--open-us", "950",
+                 "--closed-us", "2050"]) == 0
+    cap = capsys.readouterr()
+    doc = json.loads(cap.out)
+    assert doc["calibration"] == {"open_us": 950, "closed_us": 2050, "source": "eeprom"}
+    assert doc["firmware"] == "1.0.0" and cap.err == ""  # --json: nothing but the document, quiet stderr
+
+
+def test_user_errors_are_one_line_exit_2(capsys, tmp_path):
+    assert main(["gripper", "--port", str(tmp_path / "ttyUSB7"), "ping"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("gripcad: error: cannot open serial port")
+    assert main(["gripper", "--simulate", "calibrate", "--open-us", "100", "--closed-us", "2000"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert err[0].startswith("gripper: using the simulated device") and len(err) == 2
+    assert err[1].startswith("gripcad: error: calibration open_us=100") and "544..2400" in err[1]
+    assert main(["gripper", "--simulate", "calibrate", "--open-us", "1000"]) == 2
+    assert "both open_us and closed_us" in capsys.readouterr().err
