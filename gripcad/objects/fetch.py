@@ -97,6 +97,8 @@ def extract_verified(zip_path: Path, dest: Path) -> int:
             if not m or m.group(1) in found:
                 continue
             name = m.group(1)
+            if info.file_size > MAX_ZIP_BYTES // 10:  # a real mesh is ~0.3 MB: refuse zip bombs
+                raise DataError(f"zip entry {info.filename!r} unpacks to {info.file_size} bytes: not an EGAD mesh")
             data = zf.read(info)
             if hashlib.sha256(data).hexdigest() == registry.SHA256[name]:
                 found[name] = data

@@ -104,6 +104,11 @@ def read_mesh(path: str | os.PathLike, units: str = "mm") -> RawMesh:
             raise DataError(f"{path} is a {kind} file, not a text .{suffix}: check the extension")
         if suffix == "obj":
             _check_obj_tail(path)
+    else:
+        kind = sniff(head, path.stat().st_size)
+        expected = {"glb": ("glb",), "zip (3mf?)": ("3mf",), "ply": ("ply",), "binary stl": ("stl",)}
+        if kind in expected and suffix not in expected[kind]:
+            raise DataError(f"{path} is a {kind} file, not a .{suffix}: check the extension")
 
     import trimesh
 

@@ -68,6 +68,12 @@ def test_binary_file_with_wrong_extension(tmp_path):
     wrong.write_bytes(p.read_bytes())
     with pytest.raises(DataError, match=r"box.obj is a binary stl file, not a text .obj: check the extension"):
         read_mesh(wrong)
+    glb = tmp_path / "box.glb"
+    trimesh.creation.box(extents=(40, 30, 20)).export(glb)
+    as_stl = tmp_path / "really_glb.stl"
+    as_stl.write_bytes(glb.read_bytes())
+    with pytest.raises(DataError, match=r"really_glb.stl is a glb file, not a .stl: check the extension"):
+        read_mesh(as_stl)
     noise = tmp_path / "noise.off"
     noise.write_bytes(np.random.default_rng(0).integers(0, 256, 3000, dtype=np.uint8).tobytes())
     with pytest.raises(DataError, match=r"noise.off is a binary file, not a text .off"):
