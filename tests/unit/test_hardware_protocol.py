@@ -156,3 +156,34 @@ def test_faults_are_one_shot_or_persistent_as_configured():
     assert send(dev, "MOVE 30").startswith("OK MOVE")  # one-shot
     dev.inject(Faults(no_banner=True))
     assert dev.boot() is None
+
+
+def test_readme_documents_exactly_the_protocol():
+    """The firmware README's examples, command table and error table agree with protocol.py."""
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[2] / "firmware" / "gripcad_servo" / "README.md").read_text()
+    block = text.split("Examples (`>` host, `<` board):", 1)[1].split("```")[1]
+    sent = [ln[2:] for ln in block.splitlines() if ln.startswith("> ")]
+    got = [ln[2:] for ln in block.splitlines() if ln.startswith("< ")]
+    assert len(sent) >= 8 and len(got) == len(sent) + 1
+    P.parse_banner(got[0])
+    for cmd, reply in zip(sent, got[1:], strict=True):
+        parsed = P.parse_command(cmd.encode())
+        assert isinstance(parsed, P.Command), cmd
+        if reply.startswith("ERR"):
+            assert P.parse_error(reply) is not None
+        elif parsed.name == "STATUS":
+            st = P.parse_status(reply)
+            assert st.pulse_us == P.pulse_for_position(st.position * 1000, 1000, 2000)
+        elif parsed.name == "CAL":
+            assert P.parse_calibration(reply) == P.CalibrationReply(*parsed.args, "eeprom")
+        else:
+            P.parse_ok(reply, parsed.name if parsed.name != "PING" else "PONG")
+    table = {m.group(1) for m in re.finditer(r"^\| `([A-Z]+)[ `]", text, re.M)}
+    assert table == set(P.COMMANDS)
+    codes = {int(m.group(1)): m.group(2) for m in re.finditer(r"^\|\s*(\d+) \| `([A-Z_]+)` \|", text, re.M)}
+    assert codes == {int(c): c.name for c in P.ErrorCode}
+    assert f"at most **{P.MAX_LINE} characters**" in text
+    assert f"{P.HARD_MIN_US}-{P.HARD_MAX_US} us" in text
