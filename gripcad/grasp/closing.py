@@ -1,0 +1,433 @@
+"""Adaptive closing of a gripper on the true object, for all samples at once (numba).
+
+Semantics (decided by the lead):
+
+* A sample pose puts the open gripper's palm centre on a surface point, approaching along the inward normal
+  (``sampling``). If the open gripper (every instance, fingers at q = 0) is deeper than
+  ``GraspConfig.open_penetration_mm`` inside the object, the sample is discarded and the next one of the seeded
+  stream is drawn, until ``n_grasps`` valid samples or ``max_attempts_factor * n_grasps`` draws.
+* Each finger closes **independently** (the object is assumed to comply / centre itself, as in the paper):
+  phase 1 is the parallel mode ``q_spring = q_driver = t``, t rising from 0. At the first contact:
+  a proximal link (role "proximal", the spring link) -> encompassing: ``q_spring`` freezes and ``q_driver``
+  keeps rising until a distal link (follower/pad) touches, the curl limit ``q_driver - q_spring <=
+  curl_limit_rad`` or ``q_max`` is reached; a distal link -> pinch, the finger stops; a drive link
+  (driver/coupler) -> the finger is blocked and stops. Same-step ties: drive beats distal beats proximal.
+  A template without a proximal link (``baxter_parallel``) therefore always pinches.
+* Contact: a probe point of a part (its mesh vertices plus area-weighted surface samples at
+  ``point_spacing_mm``, in the part frame) within ``contact_tol_mm`` of the object's SDF. Points are grouped in
+  clusters (<= 8 mm voxels) with bounding spheres, and each instance has one bounding sphere, so a step far
+  from the object costs one SDF lookup per instance.
+* Angles live on a grid of ``q_step_rad`` (0.25 deg default). Steps are sized by distance: with ``d`` a lower
+  bound of the clearance of the finger and ``L`` the largest speed (mm/rad) of any vertex of its moving parts,
+  the next step is ``floor((d - tol) / (L dq))`` grid steps (>= 1); after a step that lands in contact, a
+  bisection over the grid finds the first contact index. The answer is exact to one grid step (0.25 deg), up to
+  the probe spacing.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba as nb
+import numpy as np
+
+ROLE_CODES = {"ground": 0, "drive": 1, "proximal": 2, "distal": 3}
+# finger outcome codes
+F_MISSED, F_PINCH, F_ENCOMPASS, F_BLOCKED = 0, 1, 2, 3
+FINGER_MODES = ("missed", "pinch", "encompassing", "blocked")
+_CLUSTER_MM = 8.0
+
+
+@dataclass(frozen=True, eq=False)
+class Probe:
+    """Probe points of one part (part frame), sorted by cluster.
+
+    points : (p, 3) mm; cl_start/cl_end : (c,) index ranges into points; cl_centre (c, 3) mm; cl_radius (c,) mm;
+    centre (3,), radius: bounding sphere of the part (mm); vertices : (v, 3) mm (for speed bounds).
+    """
+
+    points: np.ndarray
+    cl_start: np.ndarray
+    cl_end: np.ndarray
+    cl_centre: np.ndarray
+    cl_radius: np.ndarray
+    centre: np.ndarray
+    radius: float
+    vertices: np.ndarray
+
+
+def make_probe(vertices: np.ndarray, faces: np.ndarray, spacing_mm: float, *, seed: int = 0) -> Probe:
+    """Probe points of a part mesh: vertices (v, 3) mm + area-weighted samples, ~1 per spacing_mm^2."""
+    v = np.asarray(vertices, dtype=np.float64)
+    f = np.asarray(faces, dtype=np.int64)
+    tri = v[f]
+    area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+    n = int(np.ceil(area.sum() / spacing_mm**2))
+    rng = np.random.default_rng(seed)
+    face = np.minimum(np.searchsorted(np.cumsum(area) / area.sum(), rng.random(n)), len(f) - 1)
+    r = rng.random((n, 2))
+    flip = r.sum(axis=1) > 1
+    r[flip] = 1 - r[flip]
+    a = tri[face, 0]
+    pts = np.vstack([v, a + r[:, :1] * (tri[face, 1] - a) + r[:, 1:] * (tri[face, 2] - a)])
+    cell = np.floor((pts - pts.min(axis=0)) / _CLUSTER_MM).astype(np.int64)
+    _, inv = np.unique(cell, axis=0, return_inverse=True)
+    inv = inv.ravel()
+    order = np.argsort(inv, kind="stable")
+    pts = pts[order]
+    inv = inv[order]
+    nc = int(inv.max()) + 1
+    start = np.searchsorted(inv, np.arange(nc))
+    end = np.append(start[1:], len(inv))
+    centre = np.array([pts[s:e].mean(axis=0) for s, e in zip(start, end, strict=True)])
+    rad = np.array([np.linalg.norm(pts[s:e] - c, axis=1).max() for s, e, c in zip(start, end, centre, strict=True)])
+    lo, hi = v.min(axis=0), v.max(axis=0)
+    bc = 0.5 * (lo + hi)
+    return Probe(np.ascontiguousarray(pts), start.astype(np.int64), end.astype(np.int64), centre, rad, bc,
+                 float(np.linalg.norm(pts - bc, axis=1).max()), v)
+
+
+@dataclass(frozen=True, eq=False)
+class ClosingModel:
+    """Everything the closing kernel needs for one design, flattened for numba.
+
+    Instances are numbered 0..I-1 (``names``). Finger instances carry pose tables on the angle grid:
+    ``p1`` (I, J+1, 3, 4) parallel mode at q = j dq; ``p2`` (I, J+1, K+1, 3, 4) encompassing mode with the spring
+    frozen at j dq and the driver at (j + k) dq. Static instances have ``p0`` (I, 3, 4). NaN = no loop closure.
+    """
+
+    names: tuple[str, ...]
+    links: tuple[str, ...]
+    role: np.ndarray          # (I,) ROLE_CODES
+    finger: np.ndarray        # (I,) finger index, -1 static
+    fingers: tuple[str, ...]
+    is_palm: np.ndarray       # (I,) bool: static (base, palm, adapter, ...) instances
+    pts: np.ndarray           # (P, 3) all probe points, instance-major
+    cl_start: np.ndarray      # (C,)
+    cl_end: np.ndarray
+    cl_centre: np.ndarray     # (C, 3)
+    cl_radius: np.ndarray
+    inst_cl: np.ndarray       # (I, 2) cluster range per instance
+    inst_centre: np.ndarray   # (I, 3)
+    inst_radius: np.ndarray   # (I,)
+    p0: np.ndarray
+    p1: np.ndarray
+    p2: np.ndarray
+    speed1: np.ndarray        # (I,) mm/rad bound in phase 1
+    speed2: np.ndarray        # (I,) mm/rad bound in phase 2
+    dq: float
+    j_max: np.ndarray         # (F,) last valid phase-1 index per finger
+    k_max: np.ndarray         # (F, J+1) last valid phase-2 k per finger and spring index
+    has_proximal: np.ndarray  # (F,) bool
+
+
+_PROBES: dict[tuple, Probe] = {}
+
+
+def _probe_for(part_mesh, spacing_mm: float) -> Probe:
+    v = np.asarray(part_mesh.vertices)
+    k = (getattr(part_mesh, "name", ""), v.shape, float(v.sum()), float(spacing_mm))
+    pr = _PROBES.get(k)
+    if pr is None:
+        pr = make_probe(v, part_mesh.faces, spacing_mm)
+        if len(_PROBES) > 256:
+            _PROBES.clear()
+        _PROBES[k] = pr
+    return pr
+
+
+def _hull_vertices(v: np.ndarray) -> np.ndarray:
+    """Convex-hull vertices (h, 3): a rigid motion moves no point further than its farthest hull vertex."""
+    from scipy.spatial import ConvexHull, QhullError
+
+    try:
+        return v[ConvexHull(v).vertices]
+    except (QhullError, ValueError):
+        return v
+
+
+def _speed(tables: np.ndarray, verts: np.ndarray, dq: float) -> float:
+    """Max |dx/dq| (mm/rad) of verts (v, 3) over consecutive poses (rows, n, 3, 4) along the state axis."""
+    best = 0.0
+    for row in tables:
+        x = np.einsum("nij,vj->nvi", row[:, :3, :3], verts) + row[:, None, :3, 3]
+        d = np.linalg.norm(np.diff(x, axis=0), axis=-1)
+        d = d[np.isfinite(d)]
+        if d.size:
+            best = max(best, float(d.max()))
+    return best / dq
+
+
+def build_model(kin, part_meshes: dict, config) -> ClosingModel:
+    """The closing model of one design. kin: Kinematics protocol; part_meshes: {part: PartMesh} (mm)."""
+    dq = float(config.q_step_rad)
+    q_max = float(kin.q_limits_rad[1])
+    J = max(1, int(np.floor(q_max / dq + 1e-9)))
+    K = int(np.floor(min(float(kin.curl_limit_rad), q_max) / dq + 1e-9))
+    fingers = tuple(kin.fingers)
+    static = kin.static_poses()
+    insts = [i for i in kin.instances if i.part in part_meshes]
+    names = tuple(i.name for i in insts)
+    n_i = len(insts)
+    role = np.array([ROLE_CODES.get(kin.link_roles.get(i.link, "ground"), 0) for i in insts], dtype=np.int64)
+    finger = np.array([fingers.index(i.finger) if i.finger is not None else -1 for i in insts], dtype=np.int64)
+    role[finger < 0] = 0
+    p0 = np.full((n_i, 3, 4), np.nan)
+    p1 = np.full((n_i, J + 1, 3, 4), np.nan)
+    p2 = np.full((n_i, J + 1, K + 1, 3, 4), np.nan)
+    q1 = np.arange(J + 1) * dq
+    qs2 = np.repeat(q1, K + 1)
+    qd2 = qs2 + np.tile(np.arange(K + 1) * dq, J + 1)
+    over = qd2 > q_max + 1e-9
+    qd2c = np.minimum(qd2, q_max)
+    has_prox = np.zeros(len(fingers), dtype=bool)
+    for fi, fname in enumerate(fingers):
+        t1 = kin.finger_poses(fname, q1, q1)
+        t2 = kin.finger_poses(fname, qd2c, qs2) if K > 0 else {}
+        for ii, inst in enumerate(insts):
+            if inst.finger != fname:
+                continue
+            p1[ii] = np.asarray(t1[inst.name])[:, :3, :]
+            if K > 0:
+                tt = np.asarray(t2[inst.name]).copy()
+                tt[over] = np.nan
+                p2[ii] = tt.reshape(J + 1, K + 1, 4, 4)[:, :, :3, :]
+            else:
+                p2[ii, :, 0] = p1[ii]
+            has_prox[fi] |= role[ii] == ROLE_CODES["proximal"]
+    for ii, inst in enumerate(insts):
+        if inst.finger is None:
+            p0[ii] = np.asarray(static[inst.name])[:3, :]
+        else:
+            p0[ii] = p1[ii, 0]
+    probes = [_probe_for(part_meshes[i.part], config.point_spacing_mm) for i in insts]
+    pts, cs, ce, cc, cr, icl = [], [], [], [], [], []
+    np_off = nc_off = 0
+    for pr in probes:
+        pts.append(pr.points)
+        cs.append(pr.cl_start + np_off)
+        ce.append(pr.cl_end + np_off)
+        cc.append(pr.cl_centre)
+        cr.append(pr.cl_radius)
+        icl.append((nc_off, nc_off + len(pr.cl_start)))
+        np_off += len(pr.points)
+        nc_off += len(pr.cl_start)
+    speed1 = np.zeros(n_i)
+    speed2 = np.zeros(n_i)
+    for ii, pr in enumerate(probes):
+        if finger[ii] >= 0:
+            hv = _hull_vertices(pr.vertices)
+            speed1[ii] = _speed(p1[ii][None], hv, dq)
+            speed2[ii] = _speed(p2[ii], hv, dq) if K > 0 else 0.0
+    # 5 % margin over the finite-difference speed (the grid is fine, the chords are nearly arcs)
+    speed1 = 1.05 * speed1 + 1e-6
+    speed2 = 1.05 * speed2 + 1e-6
+    j_max = np.zeros(len(fingers), dtype=np.int64)
+    k_max = np.zeros((len(fingers), J + 1), dtype=np.int64)
+    for fi in range(len(fingers)):
+        sel = finger == fi
+        ok1 = np.all(np.isfinite(p1[sel]), axis=(0, 2, 3))
+        bad = np.flatnonzero(~ok1)
+        j_max[fi] = (bad[0] - 1) if bad.size else J
+        ok2 = np.all(np.isfinite(p2[sel]), axis=(0, 3, 4))  # (J+1, K+1)
+        for j in range(J + 1):
+            b = np.flatnonzero(~ok2[j])
+            k_max[fi, j] = (b[0] - 1) if b.size else K
+    is_palm = finger < 0
+    return ClosingModel(names, tuple(i.link for i in insts), role, finger, fingers, is_palm,
+                        np.vstack(pts), np.concatenate(cs), np.concatenate(ce), np.vstack(cc), np.concatenate(cr),
+                        np.array(icl, dtype=np.int64), np.array([pr.centre for pr in probes]),
+                        np.array([pr.radius for pr in probes]), p0, p1, p2, speed1, speed2, dq, j_max, k_max,
+                        has_prox)
+
+
+@dataclass(frozen=True, eq=False)
+class ClosingResult:
+    """Per sample s and finger f: ``finger_mode`` (n, F) codes (FINGER_MODES), ``j_spring``/``j_driver`` (n, F)
+    grid indices (angles = index * dq rad), ``touch`` (n, I) bool: instance in contact at the final state."""
+
+    finger_mode: np.ndarray
+    j_spring: np.ndarray
+    j_driver: np.ndarray
+    dq: float
+
+    @property
+    def q_spring_rad(self) -> np.ndarray:
+        return self.j_spring * self.dq
+
+    @property
+    def q_driver_rad(self) -> np.ndarray:
+        return self.j_driver * self.dq
+
+
+def _kernel_args(model, sdf):
+    return (sdf.values, sdf.origin, float(sdf.spacing), model.pts, model.cl_start, model.cl_end, model.cl_centre,
+            model.cl_radius, model.inst_cl, model.inst_centre, model.inst_radius)
+
+
+def open_clearance(model: ClosingModel, sdf, poses: np.ndarray, stop_below_mm: float) -> np.ndarray:
+    """Lower bound of the open gripper's clearance (mm) per sample (n,); exact once below ``stop_below_mm``.
+
+    poses : (n, 4, 4) gripper -> object. Negative = penetration.
+    """
+    out = np.empty(len(poses))
+    _open_clearance(*_kernel_args(model, sdf), model.p0, np.ascontiguousarray(poses[:, :3, :]), stop_below_mm, out)
+    return out
+
+
+def close(model: ClosingModel, sdf, poses: np.ndarray, tol_mm: float) -> ClosingResult:
+    """Close every finger of every sample. poses : (n, 4, 4) gripper -> object frame (mm)."""
+    n = len(poses)
+    nf = len(model.fingers)
+    mode = np.zeros((n, nf), dtype=np.int64)
+    js = np.zeros((n, nf), dtype=np.int64)
+    jd = np.zeros((n, nf), dtype=np.int64)
+    _close_all(*_kernel_args(model, sdf), model.role, model.finger, model.p1, model.p2, model.speed1,
+               model.speed2, model.dq, model.j_max, model.k_max, np.ascontiguousarray(poses[:, :3, :]),
+               float(tol_mm), mode, js, jd)
+    return ClosingResult(mode, js, jd, model.dq)
+
+
+# ---------------------------------------------------------------------------------------------- numba kernels
+from gripcad.grasp.sdf import sdf_at  # noqa: E402  (numba needs the jitted function object)
+
+
+@nb.njit(cache=True, inline="always")
+def _compose(t, p, m):
+    """m = t o p for (3, 4) rigid transforms."""
+    for i in range(3):
+        for j in range(4):
+            s = t[i, 0] * p[0, j] + t[i, 1] * p[1, j] + t[i, 2] * p[2, j]
+            if j == 3:
+                s += t[i, 3]
+            m[i, j] = s
+
+
+@nb.njit(cache=True, inline="always")
+def _sdf_tf(vals, org, h, m, p):
+    x = m[0, 0] * p[0] + m[0, 1] * p[1] + m[0, 2] * p[2] + m[0, 3]
+    y = m[1, 0] * p[0] + m[1, 1] * p[1] + m[1, 2] * p[2] + m[1, 3]
+    z = m[2, 0] * p[0] + m[2, 1] * p[1] + m[2, 2] * p[2] + m[2, 3]
+    return sdf_at(vals, org, h, x, y, z)
+
+
+@nb.njit(cache=True)
+def _inst_clearance(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, i, m, tol):
+    """Lower bound of the clearance of instance i at pose m; exact (min over probe points) when <= tol."""
+    d0 = _sdf_tf(vals, org, h, m, ic[i]) - ir[i]
+    if d0 > tol:
+        return d0
+    best = 1e30
+    for c in range(icl[i, 0], icl[i, 1]):
+        dc = _sdf_tf(vals, org, h, m, cc[c]) - cr[c]
+        if dc > tol:
+            if dc < best:
+                best = dc
+            continue
+        for q in range(cs[c], ce[c]):
+            d = _sdf_tf(vals, org, h, m, pts[q])
+            if d < best:
+                best = d
+    return best
+
+
+@nb.njit(cache=True)
+def _open_clearance(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, p0, poses, stop, out):
+    m = np.empty((3, 4))
+    for s in range(poses.shape[0]):
+        best = 1e30
+        for i in range(p0.shape[0]):
+            _compose(poses[s], p0[i], m)
+            d = _inst_clearance(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, i, m, stop)
+            if d < best:
+                best = d
+        out[s] = best
+
+
+@nb.njit(cache=True)
+def _probe_state(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, f, tab, speed, pose, tol,
+                 skip_proximal, m, flags):
+    """Clearance-based step (in grid steps, 0 = contact) at one state; flags[role] set for touching roles."""
+    flags[:] = False
+    step = 1e30
+    for i in range(role.shape[0]):
+        if finger[i] != f or role[i] == 0 or (skip_proximal and role[i] == 2):
+            continue
+        _compose(pose, tab[i], m)
+        d = _inst_clearance(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, i, m, tol)
+        if d <= tol:
+            flags[role[i]] = True
+            step = 0.0
+        elif step > 0.0:
+            st = (d - tol) / speed[i]
+            if st < step:
+                step = st
+    return step
+
+
+@nb.njit(cache=True)
+def _march(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, f, table, speed, dq, jmax, pose, tol,
+           skip_proximal, m, flags):
+    """First contact index along a pose table (n_inst, jmax+1.., 3, 4); returns (index, hit)."""
+    j = 0
+    prev = -1
+    while True:
+        st = _probe_state(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, f, table[:, j], speed,
+                          pose, tol, skip_proximal, m, flags)
+        if st == 0.0:
+            break
+        if j >= jmax:
+            return jmax, False
+        prev = j
+        adv = int(st / dq)
+        if adv < 1:
+            adv = 1
+        j = min(j + adv, jmax)
+    # bisection between prev (free) and j (contact)
+    if prev >= 0:
+        lo = prev
+        hi = j
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            st = _probe_state(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, f, table[:, mid],
+                              speed, pose, tol, skip_proximal, m, flags)
+            if st == 0.0:
+                hi = mid
+            else:
+                lo = mid
+        j = hi
+        _probe_state(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, f, table[:, j], speed, pose,
+                     tol, skip_proximal, m, flags)
+    return j, True
+
+
+@nb.njit(cache=True)
+def _close_all(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, p1, p2, speed1, speed2, dq, j_max,
+               k_max, poses, tol, mode, js, jd):
+    m = np.empty((3, 4))
+    flags = np.zeros(4, dtype=np.bool_)
+    nf = j_max.shape[0]
+    for s in range(poses.shape[0]):
+        pose = poses[s]
+        for f in range(nf):
+            j, hit = _march(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, f, p1, speed1, dq,
+                            j_max[f], pose, tol, False, m, flags)
+            js[s, f] = j
+            jd[s, f] = j
+            if not hit:
+                mode[s, f] = 0
+                continue
+            if flags[1]:
+                mode[s, f] = 3
+                continue
+            if flags[3]:
+                mode[s, f] = 1
+                continue
+            # proximal blocked first: encompassing, spring frozen at j, driver goes on
+            mode[s, f] = 2
+            kmax = k_max[f, j]
+            if kmax <= 0:
+                continue
+            k, hit2 = _march(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, f, p2[:, j], speed2, dq,
+                             kmax, pose, tol, True, m, flags)
+            jd[s, f] = j + k  # a distal or drive contact (or the curl limit) stops it; it stays encompassing

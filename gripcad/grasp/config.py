@@ -1,0 +1,59 @@
+"""GraspConfig: every tolerance and default of grasp sampling, closing, contacts and Q, in one place."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from gripcad.grasp.metrics import DEFAULT_GAMMA_MM
+from gripcad.params import check_bounds, param
+
+CANNOT_HOLD_N = 1000.0
+"""Q (gravity metric, N) when fewer than ``top_k`` grasps hold the object. Finite so the optimiser can rank;
+~400x the weight of the default 0.25 kg object, far above any grasp that holds (a hold needs at least m*g/(1+mu)
+~ 1.6 N and real grasps score 2-10 N), so it can never be mistaken for a good score."""
+
+CANNOT_HOLD_EPS = 0.0
+"""Q (Ferrari-Canny, higher is better) when fewer than ``top_k`` grasps reach force closure."""
+
+
+@dataclass(frozen=True)
+class GraspConfig:
+    """Settings of one grasp evaluation (object x design). Lengths mm, angles rad, mass kg."""
+
+    n_grasps: int = param(500, unit="-", bounds=(1, 100000), doc="valid (non-penetrating) samples per object")
+    seed: int = param(0, unit="-", bounds=(0, 2**31 - 1), doc="per-object sample stream seed (common random numbers)")
+    max_attempts_factor: int = param(8, unit="-", bounds=(1, 1000),
+                                     doc="draw at most this many x n_grasps samples before giving up")
+    top_k: int = param(5, unit="-", bounds=(1, 1000), doc="Q = mean of the best k grasp scores (+ the best)")
+    metric: str = param("gravity", unit="-", doc="'gravity' (N, lower better) or 'ferrari-canny' (higher better)")
+    mu: float = param(0.5, unit="-", bounds=(0.0, 5.0), doc="Coulomb friction coefficient")
+    gamma_mm: float = param(DEFAULT_GAMMA_MM, unit="mm", bounds=(0.0, 50.0), doc="soft-contact torsion coefficient")
+    n_edges: int = param(8, unit="-", bounds=(3, 256), doc="friction pyramid edges")
+    mass_kg: float | None = param(None, unit="kg", doc="object mass; None = the GraspObject's mass_kg")
+    torque_scale_mm: float | None = param(None, unit="mm",
+                                          doc="Ferrari-Canny torque scale; None = object's max radius from COM")
+    contact_tol_mm: float = param(0.5, unit="mm", bounds=(0.01, 5.0),
+                                  doc="a part point within this distance of the object surface is in contact")
+    open_penetration_mm: float = param(0.5, unit="mm", bounds=(0.0, 10.0),
+                                       doc="an open gripper deeper than this inside the object is a discarded sample")
+    q_step_rad: float = param(0.0044, unit="rad", bounds=(1e-4, 0.1),
+                              doc="closing angle grid (0.25 deg); the answer is exact to one grid step")
+    point_spacing_mm: float = param(2.0, unit="mm", bounds=(0.2, 20.0),
+                                    doc="spacing of the surface samples that probe each part")
+    sdf_spacing_mm: float = param(1.0, unit="mm", bounds=(0.2, 10.0), doc="object SDF grid spacing")
+    sdf_margin_mm: float = param(12.0, unit="mm", bounds=(1.0, 100.0), doc="SDF grid margin around the object")
+    max_points_per_link: int = param(4, unit="-", bounds=(1, 64),
+                                     doc="a link resting flat gives up to this many contact points (spread out)")
+    include_palm: bool = param(False, unit="bool", doc="count palm/base contacts in the metric (paper: no)")
+
+    def __post_init__(self):
+        check_bounds(self)
+        if self.metric not in ("gravity", "ferrari-canny"):
+            from gripcad.errors import ParamsError
+
+            raise ParamsError(f"unknown grasp metric '{self.metric}'; use 'gravity' or 'ferrari-canny'")
+
+    @property
+    def cannot_hold(self) -> float:
+        """The documented finite Q when fewer than top_k grasps hold."""
+        return CANNOT_HOLD_N if self.metric == "gravity" else CANNOT_HOLD_EPS

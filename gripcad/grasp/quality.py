@@ -1,0 +1,201 @@
+"""Q(design, object): sample, close, collect contacts, score every grasp, keep the best k.
+
+``Q`` follows the paper: the mean of the best ``top_k`` (default 5) grasp scores, reported with the single best.
+With the gravity metric a score is the total normal force (N) needed to hold the object, lower is better; with
+Ferrari-Canny it is the L1 epsilon, higher is better. When fewer than ``top_k`` grasps hold (gravity: finite
+LP; Ferrari-Canny: epsilon > 0), ``top_k`` is the documented finite ``GraspConfig.cannot_hold`` value
+(``config.CANNOT_HOLD_N`` = 1000 N, or 0 for Ferrari-Canny), and so is ``best`` when none holds. Never NaN/inf.
+
+A grasp is *valid* (pinch or encompassing) when both fingers stop on a proximal or distal link; a finger that
+reaches its limit without contact, or is blocked on a drive link in parallel mode, makes the sample invalid.
+Pruning (gravity): grasps are scored in order of ``metrics.gravity_lower_bound`` and the LPs stop as soon as
+the bound of the next grasp cannot beat the current k-th best, so the result equals scoring every grasp.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from gripcad.grasp import closing, contacts, metrics, sampling, sdf
+from gripcad.grasp.config import GraspConfig
+
+MODES = ("pinch", "encompassing", "invalid")
+
+
+@dataclass(frozen=True)
+class GraspRecord:
+    """One scored grasp: its sample index in the object's stream, score, mode, angles and contacts."""
+
+    sample: int
+    score: float
+    mode: str
+    pose: np.ndarray            # (4, 4) gripper -> object
+    q_driver_rad: tuple[float, ...]
+    q_spring_rad: tuple[float, ...]
+    points: np.ndarray          # (c, 3) mm object frame
+    normals: np.ndarray         # (c, 3) inward unit
+    links: tuple[str, ...]      # instance name of each contact
+
+
+@dataclass(frozen=True)
+class Timings:
+    """Wall time (s) of one evaluation's stages."""
+
+    model_s: float = 0.0      # pose tables, probes
+    closing_s: float = 0.0    # sampling selection + closing + contacts
+    metric_s: float = 0.0     # LPs / hulls
+
+
+@dataclass(frozen=True)
+class ObjectScore:
+    """Result of one design on one object (see module docstring for best/top_k)."""
+
+    object: str
+    metric: str
+    best: float
+    top_k: float
+    k: int
+    n_samples: int              # non-penetrating samples closed
+    n_drawn: int                # samples drawn from the stream (incl. discarded)
+    n_valid: int                # valid closings (pinch or encompassing); n_hold of them were shown to hold
+    n_hold: int
+    fractions: dict             # {"pinch", "encompassing", "invalid"} -> fraction of n_samples
+    best_grasps: tuple[GraspRecord, ...]
+    n_lp: int                   # metric evaluations actually solved
+    timings: Timings
+
+    @property
+    def q(self) -> float:
+        """The quality the objective uses: the top-k mean."""
+        return self.top_k
+
+
+@dataclass(frozen=True, eq=False)
+class Closed:
+    """Intermediate arrays of one evaluation (for benchmarks and pictures)."""
+
+    model: closing.ClosingModel
+    sample_index: np.ndarray    # (n,) stream indices
+    poses: np.ndarray           # (n, 4, 4)
+    result: closing.ClosingResult
+    contacts: contacts.Contacts
+    mode: np.ndarray            # (n,) index into MODES
+    n_drawn: int
+
+
+def select_samples(model, grid, pool: sampling.GraspSet, n: int, open_penetration_mm: float) -> tuple[np.ndarray, int]:
+    """First n pool indices whose open gripper does not penetrate deeper than open_penetration_mm."""
+    keep = []
+    got = 0
+    drawn = 0
+    chunk = max(64, n)
+    while got < n and drawn < len(pool):
+        sl = np.arange(drawn, min(drawn + chunk, len(pool)))
+        clr = closing.open_clearance(model, grid, pool.poses[sl], -open_penetration_mm)
+        ok = sl[clr >= -open_penetration_mm]
+        need = n - got
+        if len(ok) >= need:
+            ok = ok[:need]
+            drawn = int(ok[-1]) + 1
+        else:
+            drawn = int(sl[-1]) + 1
+        keep.append(ok)
+        got += len(ok)
+    return (np.concatenate(keep) if keep else np.zeros(0, dtype=np.int64)), drawn
+
+
+def close_object(model, obj, config: GraspConfig) -> Closed:
+    """Sample (common random numbers), discard penetrating samples, close and collect contacts."""
+    grid = sdf.object_sdf(obj, spacing_mm=config.sdf_spacing_mm, margin_mm=config.sdf_margin_mm)
+    pool = sampling.grasp_set(obj, config.n_grasps * config.max_attempts_factor, seed=config.seed)
+    idx, drawn = select_samples(model, grid, pool, config.n_grasps, config.open_penetration_mm)
+    poses = pool.poses[idx]
+    res = closing.close(model, grid, poses, config.contact_tol_mm)
+    con = contacts.collect(model, grid, poses, res, tol_mm=config.contact_tol_mm,
+                           max_per_link=config.max_points_per_link, include_palm=config.include_palm)
+    fm = res.finger_mode
+    ok = np.all((fm == closing.F_PINCH) | (fm == closing.F_ENCOMPASS), axis=1)
+    enc = np.any(fm == closing.F_ENCOMPASS, axis=1)
+    mode = np.where(ok, np.where(enc, 1, 0), 2)
+    return Closed(model, idx, poses, res, con, mode, drawn)
+
+
+def score_grasps(closed: Closed, obj, config: GraspConfig) -> tuple[np.ndarray, int]:
+    """Scores (n,) of every closed sample; inf (gravity) / 0 (Ferrari-Canny) when it cannot hold, and for
+    gravity also for grasps pruned because they cannot enter the top k. Returns (scores, LPs solved)."""
+    n = len(closed.mode)
+    mass = config.mass_kg if config.mass_kg is not None else float(obj.mass_kg)
+    con = closed.contacts
+    valid = np.flatnonzero(closed.mode < 2)
+    if config.metric == "ferrari-canny":
+        scale = config.torque_scale_mm
+        if scale is None:
+            scale = float(np.linalg.norm(np.asarray(obj.mesh.vertices), axis=1).max())
+        out = np.zeros(n)
+        for s in valid:
+            p, nr, _ = con.of(s)
+            out[s] = metrics.ferrari_canny_l1(p, nr, np.zeros(3), mu=config.mu, n_edges=config.n_edges,
+                                              torque_scale_mm=scale, gamma_mm=config.gamma_mm)
+        return out, len(valid)
+    out = np.full(n, math.inf)
+    lb = np.array([metrics.gravity_lower_bound(con.of(s)[1], mass_kg=mass, mu=config.mu) for s in valid])
+    order = valid[np.argsort(lb, kind="stable")]
+    lb_sorted = np.sort(lb, kind="stable")
+    best: list[float] = []
+    n_lp = 0
+    for s, bound in zip(order, lb_sorted, strict=True):
+        if not math.isfinite(bound):
+            break
+        if len(best) >= config.top_k and bound >= best[config.top_k - 1]:
+            break
+        p, nr, _ = con.of(s)
+        v = metrics.gravity_resistance(p, nr, np.zeros(3), mass_kg=mass, mu=config.mu, gamma_mm=config.gamma_mm,
+                                       n_edges=config.n_edges)
+        n_lp += 1
+        out[s] = v
+        if math.isfinite(v):
+            best.append(v)
+            best.sort()
+    return out, n_lp
+
+
+def evaluate_design(kinematics, part_meshes: dict, obj, config: GraspConfig | None = None) -> ObjectScore:
+    """Q of one design (kinematics + part meshes in mm) on one GraspObject (config default: GraspConfig())."""
+    config = GraspConfig() if config is None else config
+    t0 = time.perf_counter()
+    model = closing.build_model(kinematics, part_meshes, config)
+    t1 = time.perf_counter()
+    closed = close_object(model, obj, config)
+    t2 = time.perf_counter()
+    scores, n_lp = score_grasps(closed, obj, config)
+    t3 = time.perf_counter()
+    return summarise(closed, scores, n_lp, obj, config,
+                     Timings(t1 - t0, t2 - t1, t3 - t2))
+
+
+def summarise(closed: Closed, scores: np.ndarray, n_lp: int, obj, config: GraspConfig,
+              timings: Timings) -> ObjectScore:
+    """Best / top-k / fractions and the records of the best grasps."""
+    n = len(closed.mode)
+    gravity = config.metric == "gravity"
+    holds = np.isfinite(scores) if gravity else scores > 0.0
+    cand = np.flatnonzero(holds)
+    order = cand[np.argsort(scores[cand] if gravity else -scores[cand], kind="stable")]
+    k = config.top_k
+    top = order[:k]
+    best = float(scores[top[0]]) if len(top) else config.cannot_hold
+    top_k = float(np.mean(scores[top])) if len(top) >= k else config.cannot_hold
+    fr = {m: (float(np.mean(closed.mode == i)) if n else 0.0) for i, m in enumerate(MODES)}
+    recs = []
+    for s in top:
+        p, nr, ins = closed.contacts.of(int(s))
+        recs.append(GraspRecord(int(closed.sample_index[s]), float(scores[s]), MODES[closed.mode[s]],
+                                closed.poses[s].copy(), tuple(closed.result.q_driver_rad[s].tolist()),
+                                tuple(closed.result.q_spring_rad[s].tolist()), p.copy(), nr.copy(),
+                                tuple(closed.model.names[i] for i in ins)))
+    return ObjectScore(getattr(obj, "name", "object"), config.metric, best, top_k, k, n, closed.n_drawn,
+                       int((closed.mode < 2).sum()), int(holds.sum()), fr, tuple(recs), n_lp, timings)

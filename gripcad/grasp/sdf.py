@@ -1,0 +1,210 @@
+"""Object signed-distance grid (mm, negative inside), built once per object and cached per process.
+
+Construction (``build_sdf``):
+
+1. exact unsigned point-triangle distances on every grid node within ``band = 4 h`` of a triangle (numba,
+   one pass over the triangles, each touching only the nodes of its padded bounding box);
+2. nodes outside the band get ``d(y) + |x - y| - h`` from their nearest band node ``y`` (scipy's Euclidean
+   distance transform), an estimate accurate to about a grid step that only steers step sizes far from contact;
+3. signs: band nodes by ray parity (trimesh ``contains``, Embree when available), far nodes by connectivity
+   (a far region that touches the grid border is outside, any other far region inside).
+
+Lookups (``sdf_points`` and the numba kernels used by ``closing``) are trilinear. Outside the grid box the value
+is ``max(e, s(c) - e)`` with ``c`` the clamped point and ``e = |p - c|``: a true lower bound of the distance
+because the object lies inside the box. The grid is cached on ``GraspObject.key`` (+ spacing, margin).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba as nb
+import numpy as np
+
+
+@dataclass(frozen=True, eq=False)
+class SdfGrid:
+    """values : (nx, ny, nz) float64 mm at nodes ``origin + h * (i, j, k)``; negative inside."""
+
+    values: np.ndarray
+    origin: np.ndarray  # (3,) mm
+    spacing: float      # mm
+    key: str
+
+    def __call__(self, points: np.ndarray) -> np.ndarray:
+        """Signed distance (m,) mm at points (m, 3) mm (object frame)."""
+        p = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 3))
+        out = np.empty(len(p))
+        _sdf_many(self.values, self.origin, self.spacing, p, out)
+        return out
+
+    def gradient(self, points: np.ndarray) -> np.ndarray:
+        """Unit outward normals (m, 3) from the trilinear SDF gradient at points (m, 3) mm."""
+        p = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 3))
+        out = np.empty_like(p)
+        _grad_many(self.values, self.origin, self.spacing, p, out)
+        return out
+
+
+_CACHE: dict[tuple[str, float, float], SdfGrid] = {}
+
+
+def object_sdf(obj, *, spacing_mm: float = 1.0, margin_mm: float = 12.0) -> SdfGrid:
+    """The cached SDF grid of a GraspObject (``.mesh`` in mm, object frame; ``.key``)."""
+    k = (obj.key, float(spacing_mm), float(margin_mm))
+    grid = _CACHE.get(k)
+    if grid is None:
+        grid = build_sdf(obj.mesh, spacing_mm=spacing_mm, margin_mm=margin_mm, key=obj.key)
+        _CACHE[k] = grid
+    return grid
+
+
+def build_sdf(mesh, *, spacing_mm: float = 1.0, margin_mm: float = 12.0, key: str = "") -> SdfGrid:
+    """Build the grid for a trimesh mesh (mm). Cost ~1-3 s for a 13k-face EGAD object at 1 mm."""
+    from scipy import ndimage
+
+    v = np.asarray(mesh.vertices, dtype=np.float64)
+    f = np.asarray(mesh.faces, dtype=np.int64)
+    h = float(spacing_mm)
+    lo = v.min(axis=0) - margin_mm
+    hi = v.max(axis=0) + margin_mm
+    dims = np.ceil((hi - lo) / h).astype(np.int64) + 1
+    band = 4.0 * h
+    dist = np.full(tuple(dims), np.inf)
+    _band_distance(v, f, lo, h, dims, band, dist)
+    in_band = np.isfinite(dist)
+    # far field from the nearest band node
+    edt, idx = ndimage.distance_transform_edt(~in_band, return_indices=True)
+    far = ~in_band
+    dist[far] = dist[idx[0][far], idx[1][far], idx[2][far]] + h * edt[far] - h
+    # signs
+    inside = np.zeros(tuple(dims), dtype=bool)
+    labels, n_lab = ndimage.label(far)
+    if n_lab:
+        border = np.unique(np.concatenate([
+            labels[0].ravel(), labels[-1].ravel(), labels[:, 0].ravel(), labels[:, -1].ravel(),
+            labels[:, :, 0].ravel(), labels[:, :, -1].ravel()]))
+        inside_lab = np.ones(n_lab + 1, dtype=bool)
+        inside_lab[border] = False
+        inside_lab[0] = False
+        inside = inside_lab[labels]
+    bi = np.argwhere(in_band)
+    if len(bi):
+        inside[in_band] = mesh.contains(lo + h * bi)
+    values = np.where(inside, -dist, dist)
+    return SdfGrid(np.ascontiguousarray(values), lo, h, key)
+
+
+@nb.njit(cache=True)
+def _closest_on_triangle(p, a, b, c):
+    """Closest point on triangle abc to p (Ericson, Real-Time Collision Detection 5.1.5)."""
+    ab = b - a
+    ac = c - a
+    ap = p - a
+    d1 = ab @ ap
+    d2 = ac @ ap
+    if d1 <= 0.0 and d2 <= 0.0:
+        return a
+    bp = p - b
+    d3 = ab @ bp
+    d4 = ac @ bp
+    if d3 >= 0.0 and d4 <= d3:
+        return b
+    vc = d1 * d4 - d3 * d2
+    if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
+        return a + ab * (d1 / (d1 - d3))
+    cp = p - c
+    d5 = ab @ cp
+    d6 = ac @ cp
+    if d6 >= 0.0 and d5 <= d6:
+        return c
+    vb = d5 * d2 - d1 * d6
+    if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
+        return a + ac * (d2 / (d2 - d6))
+    va = d3 * d6 - d5 * d4
+    if va <= 0.0 and (d4 - d3) >= 0.0 and (d5 - d6) >= 0.0:
+        return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)))
+    denom = 1.0 / (va + vb + vc)
+    return a + ab * (vb * denom) + ac * (vc * denom)
+
+
+@nb.njit(cache=True)
+def _band_distance(v, f, lo, h, dims, band, dist):
+    p = np.empty(3)
+    for t in range(f.shape[0]):
+        a = v[f[t, 0]]
+        b = v[f[t, 1]]
+        c = v[f[t, 2]]
+        i0 = np.empty(3, np.int64)
+        i1 = np.empty(3, np.int64)
+        for ax in range(3):
+            mn = min(a[ax], b[ax], c[ax]) - band
+            mx = max(a[ax], b[ax], c[ax]) + band
+            i0[ax] = max(0, int(np.ceil((mn - lo[ax]) / h)))
+            i1[ax] = min(dims[ax] - 1, int(np.floor((mx - lo[ax]) / h)))
+        for i in range(i0[0], i1[0] + 1):
+            p[0] = lo[0] + h * i
+            for j in range(i0[1], i1[1] + 1):
+                p[1] = lo[1] + h * j
+                for k in range(i0[2], i1[2] + 1):
+                    p[2] = lo[2] + h * k
+                    q = _closest_on_triangle(p, a, b, c)
+                    d = np.sqrt((p[0] - q[0]) ** 2 + (p[1] - q[1]) ** 2 + (p[2] - q[2]) ** 2)
+                    if d < band and d < dist[i, j, k]:
+                        dist[i, j, k] = d
+
+
+@nb.njit(cache=True, inline="always")
+def sdf_at(values, origin, h, x, y, z):
+    """Trilinear SDF at one point (mm); lower bound ``max(e, s(c) - e)`` outside the grid box."""
+    nx, ny, nz = values.shape
+    gx = (x - origin[0]) / h
+    gy = (y - origin[1]) / h
+    gz = (z - origin[2]) / h
+    cx = min(max(gx, 0.0), nx - 1.000001)
+    cy = min(max(gy, 0.0), ny - 1.000001)
+    cz = min(max(gz, 0.0), nz - 1.000001)
+    i = int(cx)
+    j = int(cy)
+    k = int(cz)
+    fx = cx - i
+    fy = cy - j
+    fz = cz - k
+    c00 = values[i, j, k] * (1 - fx) + values[i + 1, j, k] * fx
+    c10 = values[i, j + 1, k] * (1 - fx) + values[i + 1, j + 1, k] * fx
+    c01 = values[i, j, k + 1] * (1 - fx) + values[i + 1, j, k + 1] * fx
+    c11 = values[i, j + 1, k + 1] * (1 - fx) + values[i + 1, j + 1, k + 1] * fx
+    s = (c00 * (1 - fy) + c10 * fy) * (1 - fz) + (c01 * (1 - fy) + c11 * fy) * fz
+    ex = (gx - cx) * h
+    ey = (gy - cy) * h
+    ez = (gz - cz) * h
+    e2 = ex * ex + ey * ey + ez * ez
+    if e2 > 1e-12:
+        e = np.sqrt(e2)
+        return max(e, s - e)
+    return s
+
+
+@nb.njit(cache=True)
+def _sdf_many(values, origin, h, p, out):
+    for m in range(p.shape[0]):
+        out[m] = sdf_at(values, origin, h, p[m, 0], p[m, 1], p[m, 2])
+
+
+@nb.njit(cache=True)
+def _grad_many(values, origin, h, p, out):
+    e = 0.5 * h
+    for m in range(p.shape[0]):
+        x, y, z = p[m, 0], p[m, 1], p[m, 2]
+        gx = sdf_at(values, origin, h, x + e, y, z) - sdf_at(values, origin, h, x - e, y, z)
+        gy = sdf_at(values, origin, h, x, y + e, z) - sdf_at(values, origin, h, x, y - e, z)
+        gz = sdf_at(values, origin, h, x, y, z + e) - sdf_at(values, origin, h, x, y, z - e)
+        n = np.sqrt(gx * gx + gy * gy + gz * gz)
+        if n > 0:
+            out[m, 0] = gx / n
+            out[m, 1] = gy / n
+            out[m, 2] = gz / n
+        else:
+            out[m, 0] = 0.0
+            out[m, 1] = 0.0
+            out[m, 2] = 1.0

@@ -1,0 +1,247 @@
+"""Closing, contacts, sampling and Q on analytic box grippers (tests/unit/_grasp_fakes.py) and a sphere."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+import trimesh
+
+from gripcad.grasp import closing, contacts, quality, sampling, sdf
+from gripcad.grasp.config import CANNOT_HOLD_N, GraspConfig
+
+# --- analytic box grippers satisfying the Kinematics protocol -------------------------------------------
+# Small analytic grippers satisfying the Kinematics protocol, for closing tests (boxes on straight slides).
+#
+# Right finger on +x closes towards -x; the left finger mirrors it. ``prox`` (role proximal) rides on q_spring,
+# ``tip`` (role distal) on q_spring plus a faster curl on (q_driver - q_spring); the palm is a static slab z in
+# [-8, 0]. Inner faces: prox x = 40 - 60 q_s, tip x = 40 - 60 q_s - 80 (q_d - q_s) (mm).
+
+
+@dataclass(frozen=True)
+class Instance:
+    name: str
+    part: str
+    finger: str | None
+    link: str
+
+
+@dataclass(frozen=True)
+class Mesh:
+    name: str
+    vertices: np.ndarray
+    faces: np.ndarray
+
+
+def _box(name, lo, hi):
+    b = trimesh.creation.box(bounds=[lo, hi])
+    return Mesh(name, np.asarray(b.vertices, float), np.asarray(b.faces, np.int64))
+
+
+class FakeKinematics:
+    ok = True
+    message = ""
+    fingers = ("left", "right")
+
+    def __init__(self, adaptive: bool = True, q_max: float = 0.75, curl: float = 0.4):
+        self.adaptive = adaptive
+        self.q_limits_rad = (0.0, q_max)
+        self.curl_limit_rad = curl if adaptive else 0.0
+        inst = [Instance("palm", "palm", None, "base")]
+        for f in self.fingers:
+            inst.append(Instance(f"{f}.tip", "tip", f, "tip"))
+            if adaptive:
+                inst.append(Instance(f"{f}.prox", "prox", f, "prox"))
+        self.instances = tuple(inst)
+        self.link_roles = {"base": "ground", "tip": "distal", "prox": "proximal"}
+
+    def parts(self):
+        parts = {"palm": _box("palm", (-55, -15, -8), (55, 15, 0)),
+                 # part frames: inner face at x = 0, extending to +x
+                 "tip": _box("tip", (0, -10, 25 if self.adaptive else 5), (8, 10, 45))}
+        if self.adaptive:
+            parts["prox"] = _box("prox", (0, -10, 2), (8, 10, 15))
+        return parts
+
+    def static_poses(self):
+        return {"palm": np.eye(4)}
+
+    def finger_poses(self, finger, q_driver_rad, q_spring_rad):
+        qd = np.atleast_1d(np.asarray(q_driver_rad, float))
+        qs = np.atleast_1d(np.asarray(q_spring_rad, float))
+        m = max(len(qd), len(qs))
+        qd = np.broadcast_to(qd, (m,))
+        qs = np.broadcast_to(qs, (m,))
+        sign = 1.0 if finger == "right" else -1.0
+        out = {}
+        x_tip = 40 - 60 * qs - 80 * (qd - qs)
+        x_prox = 40 - 60 * qs
+        for name, x in (("tip", x_tip), ("prox", x_prox)):
+            if name == "prox" and not self.adaptive:
+                continue
+            t = np.tile(np.eye(4), (m, 1, 1))
+            t[:, 0, 0] = sign
+            t[:, 1, 1] = sign  # half-turn about z for the left finger
+            t[:, 0, 3] = sign * x
+            out[f"{finger}.{name}"] = t
+        return out
+
+
+@dataclass(frozen=True)
+class Obj:
+    name: str
+    mesh: trimesh.Trimesh
+    key: str
+    mass_kg: float = 0.25
+
+
+def sphere_object(radius=20.0, name="sphere"):
+    m = trimesh.creation.icosphere(subdivisions=4, radius=radius)
+    return Obj(name, m, f"{name}:{radius}")
+
+
+def pose_at(palm_centre, approach=(0, 0, 1.0), x_axis=(1.0, 0, 0)):
+    z = np.asarray(approach, float)
+    x = np.asarray(x_axis, float)
+    y = np.cross(z, x)
+    t = np.eye(4)
+    t[:3, 0], t[:3, 1], t[:3, 2], t[:3, 3] = x, y, z, palm_centre
+    return t
+
+
+CFG = GraspConfig()
+R = 20.0
+
+
+@pytest.fixture(scope="module")
+def sphere():
+    obj = sphere_object(R)
+    return obj, sdf.object_sdf(obj)
+
+
+def test_sdf_matches_exact_distance(sphere):
+    obj, grid = sphere
+    rng = np.random.default_rng(0)
+    p = rng.uniform(-30, 30, size=(2000, 3))
+    exact = -trimesh.proximity.signed_distance(obj.mesh, p)  # trimesh: positive inside
+    near = np.abs(exact) < 3.0
+    assert np.max(np.abs(grid(p)[near] - exact[near])) < 0.15
+    # far from the surface the grid may only under-estimate the distance by about one grid step
+    assert np.all(grid(p) <= np.abs(exact) + 0.2)
+    assert np.all(grid(p)[exact < -0.5] < 0) and np.all(grid(p)[exact > 0.5] > 0)
+    # outside the grid box the value is a lower bound of the true distance
+    far = np.array([[200.0, 0, 0], [0, -150, 90]])
+    assert np.all(grid(far) <= np.linalg.norm(far, axis=1) - R + 1e-9)
+    assert np.all(grid(far) > 100.0)
+
+
+def test_pinch_closes_to_the_analytic_angle(sphere):
+    obj, grid = sphere
+    kin = FakeKinematics(adaptive=False)
+    model = closing.build_model(kin, kin.parts(), CFG)
+    poses = np.array([pose_at((0, 0, -20.0))])  # palm on the south pole, approach +z
+    r = closing.close(model, grid, poses, CFG.contact_tol_mm)
+    assert r.finger_mode.tolist() == [[closing.F_PINCH, closing.F_PINCH]]
+    # inner face x = 40 - 60 q meets the sphere (facets inscribed: |x| in [19.9, 20]) within tol
+    q = r.q_driver_rad[0]
+    lo = (40 - R - CFG.contact_tol_mm) / 60 - CFG.q_step_rad
+    hi = (40 - R + 0.15) / 60 + CFG.q_step_rad
+    assert np.all((q >= lo) & (q <= hi)), q
+    c = contacts.collect(model, grid, poses, r, tol_mm=CFG.contact_tol_mm, max_per_link=4)
+    p, n, ins = c.of(0)
+    assert {model.names[i] for i in ins} == {"left.tip", "right.tip"}
+    assert np.allclose(np.linalg.norm(p, axis=1), R, atol=0.2)  # on the surface
+    assert np.all(np.sum(n * (-p / np.linalg.norm(p, axis=1, keepdims=True)), axis=1) > 0.98)  # inward
+
+
+def test_encompassing_freezes_the_spring_and_curls_the_tip(sphere):
+    obj, grid = sphere
+    kin = FakeKinematics(adaptive=True)
+    model = closing.build_model(kin, kin.parts(), CFG)
+    poses = np.array([pose_at((0, 0, -10.0))])  # sphere centre at gripper z = 10: the proximal band hits first
+    r = closing.close(model, grid, poses, CFG.contact_tol_mm)
+    assert r.finger_mode.tolist() == [[closing.F_ENCOMPASS, closing.F_ENCOMPASS]]
+    qs, qd = r.q_spring_rad[0], r.q_driver_rad[0]
+    step = CFG.q_step_rad
+    assert np.all(np.abs(qs - (40 - R) / 60) < 0.5 / 60 + 2 * step)
+    # tip band z in [25, 45] of the gripper = 15..35 above the centre: half-width sqrt(R^2 - 15^2) at its bottom
+    x_tip = math.sqrt(R**2 - 15.0**2)
+    expect = (40 - 60 * qs - x_tip) / 80
+    assert np.all(np.abs((qd - qs) - expect) < 0.5 / 80 + 2 * step), (qd - qs, expect)
+
+
+def test_missed_and_curl_limit():
+    small = sphere_object(5.0, name="small")
+    grid = sdf.object_sdf(small)
+    kin = FakeKinematics(adaptive=False, q_max=0.5)  # jaws stop 10 mm apart: a 10 mm ball is never touched
+    model = closing.build_model(kin, kin.parts(), CFG)
+    r = closing.close(model, grid, np.array([pose_at((0, 0, -20.0))]), CFG.contact_tol_mm)
+    assert r.finger_mode.tolist() == [[closing.F_MISSED, closing.F_MISSED]]
+    assert np.allclose(r.q_driver_rad, model.j_max * CFG.q_step_rad)
+
+
+def test_flat_link_gives_several_spread_points():
+    box = trimesh.creation.box(extents=(30.0, 60.0, 60.0))
+    obj = Obj("box", box, "box:30")
+    grid = sdf.object_sdf(obj)
+    kin = FakeKinematics(adaptive=False)
+    model = closing.build_model(kin, kin.parts(), CFG)
+    poses = np.array([pose_at((0, 0, -30.0))])
+    r = closing.close(model, grid, poses, CFG.contact_tol_mm)
+    c = contacts.collect(model, grid, poses, r, tol_mm=CFG.contact_tol_mm, max_per_link=4)
+    p, n, ins = c.of(0)
+    right = p[np.array([model.names[i] == "right.tip" for i in ins])]
+    assert len(right) == 4
+    assert np.allclose(right[:, 0], 15.0, atol=0.05)
+    spread = np.ptp(right[:, 1:], axis=0)
+    assert spread.min() > 10.0  # the points span the 20 x 40 mm pad face, not one spot
+    assert np.allclose(n[np.array([model.names[i] == "right.tip" for i in ins])], [-1, 0, 0], atol=1e-3)
+
+
+def test_sampling_is_seeded_prefix_stable_and_on_the_surface(sphere):
+    obj, _ = sphere
+    a = sampling.sample_surface_poses(obj.mesh, 300, key=obj.key, seed=4)
+    b = sampling.sample_surface_poses(obj.mesh, 100, key=obj.key, seed=4)
+    c = sampling.sample_surface_poses(obj.mesh, 100, key=obj.key, seed=5)
+    assert np.array_equal(a.poses[:100], b.poses)
+    assert not np.allclose(a.poses[:100], c.poses)
+    assert np.allclose(np.linalg.norm(a.points, axis=1), R, atol=0.2)
+    r = a.poses[:, :3, :3]
+    assert np.allclose(np.einsum("nji,njk->nik", r, r), np.eye(3), atol=1e-12)
+    assert np.allclose(np.linalg.det(r), 1.0)
+    assert np.allclose(r[:, :, 2], -a.normals)  # approach along the inward normal
+    assert np.allclose(a.poses[:, :3, 3], a.points)
+
+
+def test_evaluate_design_reproduces_and_is_finite(sphere):
+    obj, _ = sphere
+    kin = FakeKinematics(adaptive=True)
+    cfg = GraspConfig(n_grasps=120, seed=1)
+    s1 = quality.evaluate_design(kin, kin.parts(), obj, cfg)
+    s2 = quality.evaluate_design(kin, kin.parts(), obj, cfg)
+    assert (s1.best, s1.top_k, s1.n_samples, s1.n_drawn, s1.fractions) == (
+        s2.best, s2.top_k, s2.n_samples, s2.n_drawn, s2.fractions)
+    assert s1.n_samples == 120 and s1.n_drawn >= 120
+    assert math.isfinite(s1.best) and math.isfinite(s1.top_k)
+    assert s1.best <= s1.top_k
+    assert sum(s1.fractions.values()) == pytest.approx(1.0)
+    # a grasp needs at least m g / (1 + mu)-ish force: never below the true lower bound m g / sqrt(1 + mu^2)
+    assert s1.best >= 0.25 * 9.80665 / math.sqrt(1 + 0.25) - 1e-9
+    # pruning gives exactly the scores of the full evaluation
+    closed = quality.close_object(closing.build_model(kin, kin.parts(), cfg), obj, cfg)
+    full = [quality.metrics.gravity_resistance(*closed.contacts.of(s)[:2], np.zeros(3)) for s in range(120)
+            if closed.mode[s] < 2]
+    full = np.sort(np.array(full))
+    assert s1.best == pytest.approx(full[0], rel=1e-9)
+    assert s1.top_k == pytest.approx(full[:5].mean(), rel=1e-9)
+    assert len(s1.best_grasps) == 5 and s1.best_grasps[0].score == s1.best
+
+
+def test_cannot_hold_is_the_documented_finite_value():
+    small = sphere_object(5.0, name="small")
+    kin = FakeKinematics(adaptive=False, q_max=0.5)
+    s = quality.evaluate_design(kin, kin.parts(), small, GraspConfig(n_grasps=20))
+    assert s.best == CANNOT_HOLD_N and s.top_k == CANNOT_HOLD_N
+    assert s.fractions["invalid"] == 1.0
