@@ -78,6 +78,15 @@ def _check(cfg, name, value, detail="", sense=None) -> Check:
     return pen.make_check(name, value, _limit(cfg, name), spec[1], sense=sense, reason=spec[2], detail=detail)
 
 
+def joint_members(j) -> tuple[str, str, str | None]:
+    """(a, b, pin) instance names of a Joint (gripcad.kinematics.Joint fields a/b/pin; the ARCHITECTURE.md
+    spelling a_instance/b_instance/pin_instance is accepted too)."""
+    a = getattr(j, "a", None) or getattr(j, "a_instance", None)
+    b = getattr(j, "b", None) or getattr(j, "b_instance", None)
+    pin = getattr(j, "pin", None) if hasattr(j, "pin") else getattr(j, "pin_instance", None)
+    return a, b, pin
+
+
 def meshes_sha256(meshes: dict) -> str:
     """sha256 over every part mesh (sorted by part name): vertices float64 + faces int64 bytes."""
     h = hashlib.sha256()
@@ -148,9 +157,9 @@ def evaluate_full(template, params, *, config: FeasibilityConfig | None = None, 
     joints = tuple(kin.joints)
     if joints:
         j_min = min(joints, key=lambda j: j.clearance_mm)
+        ja, jb, jp = joint_members(j_min)
         checks.append(_check(cfg, "pin_clearance", float(j_min.clearance_mm),
-                             f"tightest joint {j_min.a_instance}-{j_min.b_instance} "
-                             f"(pin {j_min.pin_instance})"))
+                             f"tightest joint {ja}-{jb} (pin {jp}), {len(joints)} joints"))
     else:
         checks.append(_check(cfg, "pin_clearance", float("inf"), "no pinned joints"))
     lap("kinematics_checks")
@@ -256,14 +265,41 @@ def evaluate_full(template, params, *, config: FeasibilityConfig | None = None, 
     return ev
 
 
-def _pairs(instances, joints, pad_part: str, *, cross_finger: bool):
-    """PairSpecs of every instance pair that is not one rigid body; flags pad pairs (may meet)."""
+def rigidly_attached(poses: np.ndarray, tol: float = 1e-6) -> np.ndarray:
+    """(I, I) bool: instances whose relative transform never changes over the sampled states (one rigid body,
+    e.g. a pad screwed to its follower, a pin riding in its carrier). poses : (I, m, 4, 4); NaN states ignored."""
+    ok = np.all(np.isfinite(poses), axis=(0, 2, 3))
+    P = poses[:, ok] if np.any(ok) else poses[:, :1]
+    R, t = P[..., :3, :3], P[..., :3, 3]
+    rel_R = np.einsum("imba,jmbc->ijmac", R, R)  # Ri^T Rj
+    rel_t = np.einsum("imba,ijmb->ijma", R, t[None, :] - t[:, None])  # Ri^T (tj - ti)
+    dev = np.abs(rel_R - rel_R[:, :, :1]).max(axis=(2, 3, 4)) + np.abs(rel_t - rel_t[:, :, :1]).max(axis=(2, 3))
+    return dev < tol * (1.0 + np.abs(t).max())
+
+
+def _touching_pairs(kin, instances) -> set[frozenset]:
+    """Instance pairs that touch by design (meshing gears). Read from ``Kinematics.touching_pairs`` when the
+    template declares it; otherwise (fallback) every pair of instances whose parts are gears/pinions."""
+    declared = getattr(kin, "touching_pairs", None)
+    if declared is not None:
+        return {frozenset(p) for p in declared}
+    gears = [i.name for i in instances if "gear" in i.part or "pinion" in i.part]
+    return {frozenset((a, b)) for a in gears for b in gears if a != b}
+
+
+def _pairs(instances, joints, pad_part: str, *, cross_finger: bool, rigid: np.ndarray | None = None,
+           touching: set | None = None):
+    """PairSpecs of every instance pair that is not one rigid body; flags pad pairs (they are meant to meet).
+
+    Pinned pairs (a joint's two links and its pin), pad pairs and ``touching`` pairs are checked for overlap
+    volume but not for clearance. ``cross_finger=False`` drops pairs of moving parts on different fingers.
+    """
     from gripcad.feasibility.interference import PairSpec
 
     idx = {ins.name: k for k, ins in enumerate(instances)}
-    jointed = set()
+    jointed = set(touching or ())
     for j in joints:
-        members = [m for m in (j.a_instance, j.b_instance, j.pin_instance) if m is not None and m in idx]
+        members = [m for m in joint_members(j) if m is not None and m in idx]
         for x in members:
             for y in members:
                 if x != y:
@@ -275,7 +311,9 @@ def _pairs(instances, joints, pad_part: str, *, cross_finger: bool):
             if ia.finger is None and ib.finger is None:
                 continue  # static parts are bolted together
             if ia.finger == ib.finger and ia.link == ib.link:
-                continue  # one rigid link (a pin riding on its carrier, a pad on its follower)
+                continue  # one rigid link (a pin riding on its carrier)
+            if rigid is not None and rigid[a, b]:
+                continue  # never move relative to each other: one body
             if not cross_finger and ia.finger is not None and ib.finger is not None and ia.finger != ib.finger:
                 continue
             pad = ia.part == pad_part and ib.part == pad_part
@@ -299,13 +337,15 @@ def _motion_checks(cfg, kin, meshes, keys, q_closed, world, ev, lap):
                                     n_coarse=cfg.coarse_samples, n_block=cfg.n_block_angles, world=world)
     ev.parallel, ev.encompassing = par, enc
     lap("motion_sampling")
-    pairs_p, pad_p = _pairs(instances, kin.joints, cfg.pad_part, cross_finger=True)
+    rigid = rigidly_attached(np.concatenate([par.poses, enc.poses], axis=1))
+    touching = _touching_pairs(kin, instances)
+    pairs_p, pad_p = _pairs(instances, kin.joints, cfg.pad_part, cross_finger=True, rigid=rigid, touching=touching)
     res_p = eng.sweep(par.poses, pairs_p, clearance_mm=cfg.min_part_clearance_mm,
-                      volume_tol_mm3=cfg.interference_tol_mm3)
+                      volume_tol_mm3=cfg.interference_tol_mm3, motion_tol_mm=cfg.motion_tol_mm)
     lap("interference_parallel")
-    pairs_e, _ = _pairs(instances, kin.joints, cfg.pad_part, cross_finger=False)
+    pairs_e, _ = _pairs(instances, kin.joints, cfg.pad_part, cross_finger=False, rigid=rigid, touching=touching)
     res_e = eng.sweep(enc.poses, pairs_e, clearance_mm=cfg.min_part_clearance_mm,
-                      volume_tol_mm3=cfg.interference_tol_mm3)
+                      volume_tol_mm3=cfg.interference_tol_mm3, motion_tol_mm=cfg.motion_tol_mm)
     lap("interference_encompassing")
 
     worst_vol: dict[tuple[int, int], float] = {}

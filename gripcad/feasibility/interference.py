@@ -87,6 +87,39 @@ def world_aabbs(corners: np.ndarray, poses: np.ndarray) -> tuple[np.ndarray, np.
     return w.min(axis=2), w.max(axis=2)
 
 
+def _box_gap(corners_a, corners_b, Ta, Tb):
+    """Per-axis gap (P, m, 3) between a's local box and b's box corners mapped into a's frame, and whether
+    those corners lie inside a's box (P, m). corners_* : (P, 8, 3); T* : (P, m, 4, 4)."""
+    Ra, ta = Ta[..., :3, :3], Ta[..., :3, 3]
+    rel_R = np.einsum("pmba,pmbc->pmac", Ra, Tb[..., :3, :3])  # Ra^T Rb
+    rel_t = np.einsum("pmba,pmb->pma", Ra, Tb[..., :3, 3] - ta)  # Ra^T (tb - ta)
+    cb = np.einsum("pmac,pkc->pmka", rel_R, corners_b) + rel_t[:, :, None, :]  # (P, m, 8, 3)
+    lo_b, hi_b = cb.min(axis=2), cb.max(axis=2)
+    lo_a, hi_a = corners_a.min(axis=1)[:, None, :], corners_a.max(axis=1)[:, None, :]
+    gap = np.maximum(lo_a - hi_b, lo_b - hi_a)
+    inside = np.all(lo_b >= lo_a, axis=2) & np.all(hi_b <= hi_a, axis=2)
+    rel_step = np.linalg.norm(np.diff(cb, axis=1), axis=-1).max(axis=2)  # (P, m-1) b's motion seen from a
+    return gap, inside, rel_step
+
+
+def thin_by_relative_motion(rel_step: np.ndarray, tol_mm: float) -> np.ndarray:
+    """(P, m) mask of the poses worth testing per pair: a pose is kept when the pair's RELATIVE motion
+    accumulated since the last kept pose reaches ``tol_mm`` (the first and last poses are always kept).
+
+    rel_step : (P, m-1) max displacement (mm) of any point of b in a's frame between consecutive poses.
+    By the triangle inequality every skipped state is within ``tol_mm`` relative motion of a kept one, which
+    is the same guarantee the global sampling gives (feasibility/motion.py). A pin turning in its hole or a
+    link locked while the other curls barely moves relative to its partner, so most of its poses drop out.
+    """
+    step = np.where(np.isfinite(rel_step), rel_step, tol_mm)
+    cum = np.concatenate([np.zeros((step.shape[0], 1)), np.cumsum(step, axis=1)], axis=1)
+    bucket = np.floor(cum / tol_mm)
+    keep = np.ones(cum.shape, dtype=bool)
+    keep[:, 1:] = bucket[:, 1:] != bucket[:, :-1]
+    keep[:, -1] = True
+    return keep
+
+
 class InterferenceEngine:
     """Collision queries between placed instances of a fixed set of part meshes.
 
@@ -132,12 +165,13 @@ class InterferenceEngine:
         return float(d), p
 
     def sweep(self, poses: np.ndarray, pairs: tuple[PairSpec, ...], *, clearance_mm: float,
-              volume_tol_mm3: float) -> SweepResult:
+              volume_tol_mm3: float, motion_tol_mm: float | None = None) -> SweepResult:
         """Test every pair at every pose.
 
         poses : (I, m, 4, 4) transforms part frame -> gripper frame for every instance (rows of ``self.names``);
         a pose with NaN entries is skipped (state not reachable). ``clearance_mm``: margin within which the
-        ``clearance`` pairs get an fcl distance query.
+        ``clearance`` pairs get an fcl distance query. ``motion_tol_mm``: when given, each pair is tested only
+        at the poses :func:`thin_by_relative_motion` keeps.
         """
         fcl = self._fcl
         P = len(pairs)
@@ -148,14 +182,17 @@ class InterferenceEngine:
         min_clear = np.full(P, np.inf)
         if P == 0:
             return SweepResult(pairs, max_vol, first, where, worst, min_clear, 0, 0)
-        lo, hi = world_aabbs(self.corners, poses)  # (I, m, 3)
         ia = np.array([p.a for p in pairs])
         ib = np.array([p.b for p in pairs])
         margin = np.where(np.array([p.clearance for p in pairs]), clearance_mm, 0.0)[:, None, None]
-        gap = np.maximum(lo[ia] - hi[ib], lo[ib] - hi[ia])  # (P, m, 3) per-axis separation
-        near = np.all(gap <= margin, axis=2)  # (P, m); NaN compares False -> unreachable poses skipped
-        contain = (np.all(lo[ia] <= lo[ib], axis=2) & np.all(hi[ia] >= hi[ib], axis=2)) | (
-            np.all(lo[ib] <= lo[ia], axis=2) & np.all(hi[ib] >= hi[ia], axis=2))
+        # broad phase in each part's OWN frame (tight local boxes, frame-invariant): b's box corners mapped into
+        # a's frame against a's box, and the other way round; a gap > margin on any axis proves separation.
+        g_ab, in_ab, rel_step = _box_gap(self.corners[ia], self.corners[ib], poses[ia], poses[ib])
+        g_ba, in_ba, _ = _box_gap(self.corners[ib], self.corners[ia], poses[ib], poses[ia])
+        near = np.all(g_ab <= margin, axis=2) & np.all(g_ba <= margin, axis=2)  # (P, m); NaN -> False
+        if motion_tol_mm is not None and near.shape[1] > 1:
+            near &= thin_by_relative_motion(rel_step, motion_tol_mm)
+        contain = in_ab | in_ba  # one box inside the other: fcl may miss a mesh inside a mesh (fcl #78)
         req, n_fcl, n_man = fcl.CollisionRequest(), 0, 0
         for p in range(P):
             ks = np.flatnonzero(near[p])

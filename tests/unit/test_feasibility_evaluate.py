@@ -47,9 +47,9 @@ class ToyKin:
         for f in self.fingers:
             ins.append(SimpleNamespace(name=f"{f}.finger", part="finger", finger=f, link="proximal"))
             ins.append(SimpleNamespace(name=f"{f}.pad", part="pad", finger=f, link="distal"))
-            joints.append(SimpleNamespace(a_instance="base", b_instance=f"{f}.finger", pin_instance=None,
+            joints.append(SimpleNamespace(a="base", b=f"{f}.finger", pin=None,
                                           clearance_mm=p.joint_clearance_mm))
-            joints.append(SimpleNamespace(a_instance=f"{f}.finger", b_instance=f"{f}.pad", pin_instance=None,
+            joints.append(SimpleNamespace(a=f"{f}.finger", b=f"{f}.pad", pin=None,
                                           clearance_mm=p.joint_clearance_mm))
             if p.knuckle_mm > 0:
                 ins.append(SimpleNamespace(name=f"{f}.knuckle", part="knuckle", finger=f, link="proximal"))
