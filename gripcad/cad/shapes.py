@@ -1,0 +1,152 @@
+"""CadQuery primitives shared by the templates: planar links extruded across y, pins, spur gears, boxes.
+
+Profiles are drawn in the gripper's x-z plane and extruded symmetrically about y = 0 (unless a y offset is
+given), so a part is mirror-symmetric in y and the left finger can reuse the right finger's solid under a
+half-turn about +z (a proper rigid pose). Lengths mm, angles rad.
+
+Speed: these build prisms straight from wires (``Solid.extrudeLinear``), so a plate with holes costs no
+boolean operation at all; templates combine the rest with ONE multi-tool fuse and ONE multi-tool cut.
+Imported lazily (cadquery is only imported when a template builds).
+"""
+
+from __future__ import annotations
+
+import math
+
+import cadquery as cq
+import numpy as np
+
+
+def _v(x: float, y: float, z: float) -> cq.Vector:
+    return cq.Vector(float(x), float(y), float(z))
+
+
+def _circle_wire(cx: float, cz: float, r: float, y: float) -> cq.Wire:
+    return cq.Wire.makeCircle(float(r), _v(cx, y, cz), _v(0, 1, 0))
+
+
+def _prism(outer: cq.Wire, inner: list[cq.Wire], y0: float, thickness: float) -> cq.Solid:
+    return cq.Solid.extrudeLinear(outer, inner, _v(0, thickness, 0))
+
+
+def stadium_wire(p0, p1, r: float, y: float) -> cq.Wire:
+    """Closed stadium (two half circles of radius r joined by tangents) from p0 to p1 ((x, z) mm) at y."""
+    p0 = np.asarray(p0, float)
+    p1 = np.asarray(p1, float)
+    d = p1 - p0
+    length = float(np.hypot(*d))
+    if length < 1e-9:
+        return _circle_wire(p0[0], p0[1], r, y)
+    e = d / length
+    n = np.array([-e[1], e[0]])
+
+    def P(q):
+        return _v(q[0], y, q[1])
+
+    edges = [
+        cq.Edge.makeLine(P(p0 + r * n), P(p1 + r * n)),
+        cq.Edge.makeThreePointArc(P(p1 + r * n), P(p1 + r * e), P(p1 - r * n)),
+        cq.Edge.makeLine(P(p1 - r * n), P(p0 - r * n)),
+        cq.Edge.makeThreePointArc(P(p0 - r * n), P(p0 - r * e), P(p0 + r * n)),
+    ]
+    return cq.Wire.assembleEdges(edges)
+
+
+def link(p0, p1, *, width_mm: float, thickness_mm: float, hole_r_mm: float, holes=None, y_mm: float = 0.0):
+    """A stadium-shaped link plate from p0 to p1 ((x, z) mm) with pin holes (default at both ends)."""
+    y0 = y_mm - thickness_mm / 2.0
+    holes = [tuple(p0), tuple(p1)] if holes is None else [tuple(h) for h in holes]
+    inner = [_circle_wire(h[0], h[1], hole_r_mm, y0) for h in holes]
+    return _prism(stadium_wire(p0, p1, width_mm / 2.0, y0), inner, y0, thickness_mm)
+
+
+def polygon_plate(points, *, thickness_mm: float, holes=(), hole_r_mm: float = 0.0, y_mm: float = 0.0):
+    """A plate from a closed (k, 2) x-z polygon, extruded across y, with optional round holes."""
+    y0 = y_mm - thickness_mm / 2.0
+    outer = cq.Wire.makePolygon([_v(x, y0, z) for x, z in np.asarray(points, float)], close=True)
+    inner = [_circle_wire(h[0], h[1], hole_r_mm, y0) for h in holes]
+    return _prism(outer, inner, y0, thickness_mm)
+
+
+def disc(r_mm: float, thickness_mm: float, *, bore_r_mm: float = 0.0, centre=(0.0, 0.0), y_mm: float = 0.0):
+    """A disc (or ring with a bore) along y."""
+    y0 = y_mm - thickness_mm / 2.0
+    inner = [_circle_wire(centre[0], centre[1], bore_r_mm, y0)] if bore_r_mm > 0 else []
+    return _prism(_circle_wire(centre[0], centre[1], r_mm, y0), inner, y0, thickness_mm)
+
+
+def cylinder_y(cx: float, cz: float, r_mm: float, length_mm: float, y_mm: float = 0.0) -> cq.Solid:
+    """A cylinder along y through (cx, cz), centred on y = y_mm."""
+    return cq.Solid.makeCylinder(float(r_mm), float(length_mm), _v(cx, y_mm - length_mm / 2.0, cz), _v(0, 1, 0))
+
+
+def cylinder_z(cx: float, cy: float, r_mm: float, z0: float, z1: float) -> cq.Solid:
+    """A cylinder along z through (cx, cy) from z0 to z1."""
+    return cq.Solid.makeCylinder(float(r_mm), float(z1 - z0), _v(cx, cy, z0), _v(0, 0, 1))
+
+
+def box(x0, x1, y0, y1, z0, z1) -> cq.Solid:
+    """Axis-aligned box between the given bounds (mm)."""
+    return cq.Solid.makeBox(float(x1 - x0), float(y1 - y0), float(z1 - z0), _v(x0, y0, z0))
+
+
+def pin(d_mm: float, length_mm: float) -> cq.Solid:
+    """A plain cylindrical pin along y, centred at the origin."""
+    return cylinder_y(0.0, 0.0, d_mm / 2.0, length_mm)
+
+
+def gear_outline(teeth: int, module_mm: float, *, pressure_rad: float = math.radians(20.0), samples: int = 4):
+    """Closed spur-gear outline (k, 2) mm in the x-z plane, centred at the origin, a tooth centred on +x.
+
+    Involute flanks (``samples`` points each) from max(base, root) circle to the tip circle, straight chords
+    across the root (fine for printed gears). Vectorised over teeth.
+    """
+    z = int(teeth)
+    rp = module_mm * z / 2.0
+    ra = rp + module_mm
+    rf = max(rp - 1.25 * module_mm, 0.5 * rp)
+    rb = rp * math.cos(pressure_rad)
+    r0 = max(rb, rf)
+    t_lo = math.sqrt(max((r0 / rb) ** 2 - 1.0, 0.0))  # involute parameter: r = rb sqrt(1 + t^2)
+    t_hi = math.sqrt((ra / rb) ** 2 - 1.0)
+    t = np.linspace(t_lo, t_hi, samples)
+    r = rb * np.sqrt(1.0 + t * t)
+    inv = t - np.arctan(t)  # polar angle of the involute
+    half = math.pi / (2.0 * z) + (math.tan(pressure_rad) - pressure_rad)  # half tooth angle at the base circle
+    flank = half - inv
+    lower = np.stack([-flank, r], axis=1)  # root -> tip
+    upper = np.stack([flank[::-1], r[::-1]], axis=1)  # tip -> root
+    root = np.array([[-math.pi / z, rf]])  # the middle of the gap before this tooth
+    tooth = np.concatenate([root, [[-flank[0], rf]], lower, upper, [[flank[0], rf]]], axis=0)
+    k = np.arange(z)[:, None] * (2.0 * math.pi / z)
+    angles = (tooth[None, :, 0] + k).reshape(-1)
+    radii = np.broadcast_to(tooth[None, :, 1], (z, tooth.shape[0])).reshape(-1)
+    pts = np.stack([radii * np.cos(angles), radii * np.sin(angles)], axis=1)
+    keep = np.concatenate([[True], np.any(np.abs(np.diff(pts, axis=0)) > 1e-9, axis=1)])
+    return pts[keep]
+
+
+def gear(teeth: int, module_mm: float, thickness_mm: float, bore_r_mm: float, *, teeth_geometry: bool):
+    """A spur gear along y centred at the origin: involute teeth, or (optimiser fidelity) its pitch disc."""
+    if teeth_geometry:
+        return polygon_plate(gear_outline(teeth, module_mm), thickness_mm=thickness_mm, holes=[(0.0, 0.0)],
+                             hole_r_mm=bore_r_mm)
+    return disc(module_mm * teeth / 2.0, thickness_mm, bore_r_mm=bore_r_mm)
+
+
+def fuse(first, *others):
+    """One multi-argument boolean union (much faster than a chain of pairwise fuses)."""
+    return first.fuse(*others).clean() if others else first
+
+
+def cut(body, *tools):
+    """One multi-tool boolean cut."""
+    return body.cut(*tools) if tools else body
+
+
+def single_solid(shape) -> cq.Shape:
+    """The one solid inside ``shape`` (a boolean result is often a compound of one); ValueError otherwise."""
+    solids = shape.Solids()
+    if len(solids) != 1:
+        raise ValueError(f"expected one solid, got {len(solids)}")
+    return solids[0]

@@ -1,0 +1,129 @@
+"""Discover and load gripper templates: the repo's ``templates/``, the installed wheel's ``gripcad/_templates``,
+and a user path (``--template PATH``: a folder holding ``template.py`` or the ``.py`` file itself).
+
+A template is imported as a module with importlib (never exec'd source) and checked against the protocol of
+docs/ARCHITECTURE.md ("Templates"); a template that misses part of it raises :class:`TemplateError` with one
+line naming what is missing.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import importlib.util
+import sys
+from pathlib import Path
+from types import ModuleType
+
+from gripcad.errors import UserError
+
+TEMPLATE_FILE = "template.py"
+REQUIRED_FILES = ("template.py", "README.md", "CHANGELOG.md", "baseline.png")
+REQUIRED_CALLABLES = ("params_from_vector", "design_vector", "design_bounds", "build", "kinematics")
+_CACHE: dict[Path, ModuleType] = {}
+
+
+class TemplateError(UserError):
+    """A template that cannot be found, imported, or does not satisfy the template protocol."""
+
+
+def search_dirs() -> tuple[Path, ...]:
+    """Folders searched for named templates, in priority order (repo checkout first, then the wheel)."""
+    pkg = Path(__file__).resolve().parent
+    dirs = [pkg.parent / "templates", pkg / "_templates"]
+    return tuple(d for d in dirs if d.is_dir())
+
+
+def available() -> dict[str, Path]:
+    """Named templates -> their folder (first hit wins, see :func:`search_dirs`)."""
+    out: dict[str, Path] = {}
+    for d in search_dirs():
+        for sub in sorted(d.iterdir()):
+            if (sub / TEMPLATE_FILE).is_file() and not sub.name.startswith((".", "_")):
+                out.setdefault(sub.name, sub)
+    return out
+
+
+def resolve(name_or_path: str | Path) -> Path:
+    """The template.py file for a template name or a user path; TemplateError if there is none."""
+    s = str(name_or_path)
+    looks_like_path = isinstance(name_or_path, Path) or "/" in s or s.endswith(".py") or s.startswith(".")
+    if looks_like_path:
+        p = Path(s).expanduser()
+        if p.is_dir():
+            p = p / TEMPLATE_FILE
+        if not p.is_file():
+            raise TemplateError(f"template path {name_or_path} has no {TEMPLATE_FILE}")
+        return p.resolve()
+    found = available()
+    if s not in found:
+        close = difflib.get_close_matches(s, list(found), n=1, cutoff=0.0)
+        hint = f"; did you mean '{close[0]}'?" if close else ""
+        raise TemplateError(f"unknown template '{s}'{hint} (known: {', '.join(sorted(found)) or 'none'})")
+    return (found[s] / TEMPLATE_FILE).resolve()
+
+
+def load_template(name_or_path: str | Path) -> ModuleType:
+    """Import a template (cached per process on its resolved file) and check the protocol."""
+    path = resolve(name_or_path)
+    if path in _CACHE:
+        return _CACHE[path]
+    mod_name = f"gripcad_template_{path.parent.name}_{abs(hash(str(path))) & 0xFFFFFF:06x}"
+    spec = importlib.util.spec_from_file_location(mod_name, path)
+    if spec is None or spec.loader is None:
+        raise TemplateError(f"cannot import template {path}")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[mod_name] = module  # dataclasses need the module registered while it executes
+    try:
+        spec.loader.exec_module(module)
+    except UserError:
+        sys.modules.pop(mod_name, None)
+        raise
+    except Exception as exc:  # noqa: BLE001 - a broken user template is a user error with one line
+        sys.modules.pop(mod_name, None)
+        raise TemplateError(f"template {path} failed to import: {type(exc).__name__}: {exc}") from None
+    check_protocol(module, path)
+    _CACHE[path] = module
+    return module
+
+
+def check_protocol(module: ModuleType, path: Path | str = "?") -> None:
+    """Raise TemplateError naming the first protocol element the module lacks."""
+    def fail(what: str):
+        raise TemplateError(f"template {path} does not satisfy the template protocol: {what}")
+
+    name = getattr(module, "NAME", None)
+    if not isinstance(name, str) or not name:
+        fail("NAME must be a non-empty str")
+    params_cls = getattr(module, "Params", None)
+    if not (isinstance(params_cls, type) and dataclasses.is_dataclass(params_cls)):
+        fail("Params must be a dataclass")
+    if not params_cls.__dataclass_params__.frozen:
+        fail("Params must be a frozen dataclass")
+    presets = getattr(module, "PRESETS", None)
+    if not isinstance(presets, dict) or "baseline" not in presets:
+        fail("PRESETS must be a dict containing 'baseline'")
+    if not all(isinstance(v, params_cls) for v in presets.values()):
+        fail("every PRESETS value must be a Params instance")
+    dv = getattr(module, "DESIGN_VARIABLES", None)
+    if not isinstance(dv, dict) or not {"symmetric", "asymmetric"} <= set(dv):
+        fail("DESIGN_VARIABLES must map 'symmetric' and 'asymmetric' to key tuples")
+    aliases = getattr(module, "ALIASES", None)
+    if not isinstance(aliases, dict):
+        fail("ALIASES must be a dict (may be empty)")
+    fields = {f.name for f in dataclasses.fields(params_cls)}
+    for key, targets in aliases.items():
+        if not set(targets) <= fields:
+            fail(f"ALIASES['{key}'] names unknown fields {sorted(set(targets) - fields)}")
+    for mode, keys in dv.items():
+        for k in keys:
+            if k not in fields and k not in aliases:
+                fail(f"DESIGN_VARIABLES['{mode}'] key '{k}' is neither a Params field nor an alias")
+    for fn in REQUIRED_CALLABLES:
+        if not callable(getattr(module, fn, None)):
+            fail(f"missing function {fn}()")
+
+
+def template_folder(module: ModuleType) -> Path:
+    """The folder a loaded template came from."""
+    return Path(module.__file__).resolve().parent

@@ -1,0 +1,623 @@
+"""robotiq_like: a printable, underactuated Robotiq-2F-85-like gripper (two planar 5-bar fingers, MG996R).
+
+Geometry of the RIGHT finger (gripper frame, x-z plane; the left finger is its half-turn about +z):
+
+* B = (palm_width/2, pivot_height): spring-link base pivot; A = B + (ground_dx, -ground_dz): driver pivot.
+* Reference state q = 0 (fully open): both cranks point along u0 = (sin a0, cos a0), tilted outward from +z
+  by a0 = ``open_angle_rad``. D0 = B + L u0 (spring-link tip), E0 = A + L u0 (coupler-follower pin),
+  C0 = A + f L rot(u0, k) (driver-coupler pin, f = ``driver_fraction``, k = ``driver_kink_rad``: the driver
+  points outward of the crank line so that, with the spring link blocked, turning the driver pushes E up
+  and the follower curls inward). ABDE is a parallelogram, so with the
+  coupler on its stop the follower translates.
+* The follower frame has its origin at D and the gripper's axes in parallel mode; its pad's inner face lies
+  at x = -pad_inset_mm, and the fingertip at z = distal length.
+
+See README.md for the parameter table, the layer stack in y, the drive and the provenance of every number.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from gripcad.cad import BuildResult, PartSpec
+from gripcad.errors import FailureReason
+from gripcad.kinematics import FiveBar, Instance, Joint, pose_xz, rot_z_pi, translation
+from gripcad.params import check_bounds, param, schema
+
+NAME = "robotiq_like"
+_DESIGN_BOUNDS = (0.5, 100.0)  # the paper's (0, 100] mm with a 0.5 mm floor
+
+
+@dataclass(frozen=True)
+class Params:
+    # --- design variables ---------------------------------------------------------------------------------
+    palm_width_mm: float = param(25.4, unit="mm", bounds=_DESIGN_BOUNDS, design=True,
+                                 doc="distance between the two spring-link base pivots (B to B)")
+    proximal_left_mm: float = param(57.3, unit="mm", bounds=_DESIGN_BOUNDS, design=True,
+                                    doc="left spring link (proximal phalanx) pin-to-pin length B-D")
+    proximal_right_mm: float = param(57.3, unit="mm", bounds=_DESIGN_BOUNDS, design=True,
+                                     doc="right spring link (proximal phalanx) pin-to-pin length B-D")
+    distal_left_mm: float = param(42.0, unit="mm", bounds=_DESIGN_BOUNDS, design=True,
+                                  doc="left follower (distal phalanx): pin D to fingertip, along +z when open")
+    distal_right_mm: float = param(42.0, unit="mm", bounds=_DESIGN_BOUNDS, design=True,
+                                   doc="right follower (distal phalanx): pin D to fingertip, along +z when open")
+    # --- linkage (fixed) ----------------------------------------------------------------------------------
+    ground_dx_mm: float = param(17.9, unit="mm", bounds=(2.0, 60.0), doc="driver pivot A outboard of B (x)")
+    ground_dz_mm: float = param(6.5, unit="mm", bounds=(-30.0, 30.0), doc="driver pivot A below B (towards palm)")
+    pivot_height_mm: float = param(14.0, unit="mm", bounds=(5.0, 60.0), doc="spring pivot B above the palm face")
+    open_angle_rad: float = param(0.7278, unit="rad", bounds=(0.0, 1.5),
+                                  doc="crank tilt outward from +z at q = 0 (fit to the 2F-85 gap table)")
+    driver_fraction: float = param(0.45, unit="-", bounds=(0.2, 0.8), doc="driver A-C length / crank A-E length")
+    driver_kink_rad: float = param(-0.9, unit="rad", bounds=(-1.5, 1.5),
+                                   doc="driver A-C direction relative to the crank A-E (negative = outward)")
+    pad_inset_mm: float = param(7.92, unit="mm", bounds=(0.0, 30.0), doc="pad inner face inboard of pin D (x)")
+    q_max_rad: float = param(0.81, unit="rad", bounds=(0.1, 1.5), doc="driver mechanical limit (fully closed)")
+    curl_limit_rad: float = param(0.6, unit="rad", bounds=(0.0, 1.5),
+                                  doc="max follower curl in encompassing mode (printed stop on the follower)")
+    # --- solids (fixed) -----------------------------------------------------------------------------------
+    finger_width_mm: float = param(22.0, unit="mm", bounds=(5.0, 60.0), doc="pad / fingertip width along y")
+    link_thickness_mm: float = param(5.0, unit="mm", bounds=(1.5, 20.0), doc="thickness of each link layer (y)")
+    link_width_mm: float = param(8.0, unit="mm", bounds=(3.0, 30.0), doc="in-plane width of the links")
+    layer_gap_mm: float = param(0.5, unit="mm", bounds=(0.1, 5.0), doc="running gap between y layers")
+    pad_thickness_mm: float = param(6.35, unit="mm", bounds=(1.0, 20.0), doc="pad thickness (x)")
+    pad_length_mm: float = param(37.5, unit="mm", bounds=(5.0, 100.0), doc="pad length (z)")
+    min_pad_length_mm: float = param(5.0, unit="mm", bounds=(1.0, 50.0), doc="shortest pad a follower may carry")
+    pin_diameter_mm: float = param(3.0, unit="mm", bounds=(1.0, 10.0), doc="steel dowel pin diameter")
+    print_clearance_mm: float = param(0.3, unit="mm", bounds=(0.0, 1.0), doc="radial clearance on moving fits")
+    min_wall_mm: float = param(1.2, unit="mm", bounds=(0.4, 5.0), doc="minimum printed wall")
+    cheek_thickness_mm: float = param(6.0, unit="mm", bounds=(2.0, 20.0), doc="base cheeks holding the pivots")
+    bed_x_mm: float = param(250.0, unit="mm", bounds=(50.0, 1000.0), doc="printer bed x")
+    bed_y_mm: float = param(210.0, unit="mm", bounds=(50.0, 1000.0), doc="printer bed y")
+    bed_z_mm: float = param(210.0, unit="mm", bounds=(50.0, 1000.0), doc="printer build height")
+    density_g_cm3: float = param(1.24, unit="g/cm^3", bounds=(0.5, 3.0), doc="PLA density")
+    # --- drive (fixed) ------------------------------------------------------------------------------------
+    drive_ratio: float = param(2.0, unit="-", bounds=(0.5, 6.0), doc="servo turns per driver turn (target)")
+    drive_efficiency: float = param(0.8, unit="-", bounds=(0.1, 1.0), doc="gear train efficiency")
+    gear_module_mm: float = param(1.5, unit="mm", bounds=(0.5, 4.0), doc="nominal gear module")
+    gear_thickness_mm: float = param(6.0, unit="mm", bounds=(2.0, 20.0), doc="gear face width (y)")
+    servo_stall_torque_nmm: float = param(922.0, unit="N*mm", bounds=(10.0, 10000.0),
+                                          doc="MG996R stall torque 9.4 kgf*cm at 4.8 V")
+    servo_travel_rad: float = param(2.0944, unit="rad", bounds=(0.5, 6.3), doc="servo travel (120 deg)")
+    # --- Baxter adapter (fixed; default pattern UNVERIFIED, see README) -----------------------------------
+    adapter_bolt_circle_mm: float = param(50.0, unit="mm", bounds=(10.0, 150.0), doc="bolt circle diameter")
+    adapter_bolt_count: int = param(4, unit="-", bounds=(2, 12), doc="number of bolts")
+    adapter_bolt_hole_mm: float = param(6.6, unit="mm", bounds=(2.0, 20.0), doc="bolt clearance hole (M6)")
+    adapter_thickness_mm: float = param(8.0, unit="mm", bounds=(2.0, 30.0), doc="adapter plate thickness")
+
+
+ALIASES: dict[str, tuple[str, ...]] = {
+    "proximal_length_mm": ("proximal_left_mm", "proximal_right_mm"),
+    "distal_length_mm": ("distal_left_mm", "distal_right_mm"),
+}
+DESIGN_VARIABLES: dict[str, tuple[str, ...]] = {
+    "symmetric": ("palm_width_mm", "proximal_length_mm", "distal_length_mm"),
+    "asymmetric": ("palm_width_mm", "proximal_left_mm", "proximal_right_mm", "distal_left_mm", "distal_right_mm"),
+}
+PRESETS: dict[str, Params] = {"baseline": Params()}
+
+# MG996R (REFERENCE.md section 5): body, tabs, screw pattern; shaft offset from the body centre (datasheet
+# drawing, ~10 mm from one end; UNVERIFIED to better than 1 mm, the pocket has clearance).
+SERVO_BODY_MM = (40.7, 19.7, 42.9)  # length (x), width (z), height (along the shaft, y)
+SERVO_TAB_LENGTH_MM, SERVO_TAB_THICK_MM, SERVO_TAB_HEIGHT_MM = 54.5, 2.5, 27.0
+SERVO_HOLES_MM = (49.0, 10.0)
+SERVO_HOLE_D_MM = 4.5
+SERVO_SHAFT_OFFSET_MM = 10.15
+
+
+def design_bounds(mode: str) -> list[tuple[float, float]]:
+    return [_DESIGN_BOUNDS for _ in _keys(mode)]
+
+
+def _keys(mode: str) -> tuple[str, ...]:
+    if mode not in DESIGN_VARIABLES:
+        raise ValueError(f"unknown design mode {mode!r}; expected 'symmetric' or 'asymmetric'")
+    return DESIGN_VARIABLES[mode]
+
+
+def params_from_vector(x: Sequence[float], mode: str, base: Params = PRESETS["baseline"]) -> Params:
+    keys = _keys(mode)
+    if len(x) != len(keys):
+        raise ValueError(f"{mode} design vector needs {len(keys)} values, got {len(x)}")
+    changes: dict[str, float] = {}
+    for k, v in zip(keys, x, strict=True):
+        for field in ALIASES.get(k, (k,)):
+            changes[field] = float(v)
+    return replace(base, **changes)
+
+
+def design_vector(p: Params, mode: str) -> np.ndarray:
+    return np.array([getattr(p, ALIASES.get(k, (k,))[0]) for k in _keys(mode)], dtype=np.float64)
+
+
+# ------------------------------------------------------------------------------------------------------------
+# derived geometry (pure numpy, shared by kinematics and build)
+# ------------------------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class FingerGeometry:
+    """Everything about one finger that the solids and the kinematics both need (right-finger frame, mm)."""
+
+    side: str
+    loop: FiveBar
+    proximal_mm: float
+    distal_mm: float
+    pad_z0_mm: float  # pad bottom in the follower frame
+    pad_len_mm: float  # pad length actually carried (<= pad_length_mm)
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Derived sizes shared by both fingers."""
+
+    hole_r: float
+    boss_r: float
+    y_spring: float
+    y_follower: float
+    y_coupler: float
+    y_driver: float
+    slot_half: float  # half the clear width between the base cheeks
+    y_gear: float
+    gear_teeth: int
+    pinion_teeth: int
+    gear_module: float
+    ratio: float
+
+
+def _layout(p: Params) -> Layout:
+    t, g = p.link_thickness_mm, p.layer_gap_mm
+    hole_r = p.pin_diameter_mm / 2.0 + p.print_clearance_mm
+    boss_r = max(p.link_width_mm / 2.0, hole_r + p.min_wall_mm)
+    slot_half = max(2.5 * t + 3.0 * g, p.finger_width_mm / 2.0 + g)
+    r_gear = p.palm_width_mm / 2.0 + p.ground_dx_mm  # pitch radius = half the driver-pivot spacing
+    z_gear = max(12, round(2.0 * r_gear / p.gear_module_mm))
+    z_pin = max(8, round(z_gear / p.drive_ratio))
+    y_gear = -(slot_half + p.cheek_thickness_mm + g + p.gear_thickness_mm / 2.0)
+    return Layout(hole_r=hole_r, boss_r=boss_r, y_spring=t + g, y_follower=0.0, y_coupler=-(t + g),
+                  y_driver=-2.0 * (t + g), slot_half=slot_half, y_gear=y_gear, gear_teeth=z_gear,
+                  pinion_teeth=z_pin, gear_module=2.0 * r_gear / z_gear, ratio=z_gear / z_pin)
+
+
+def _finger(p: Params, side: str, lay: Layout) -> FingerGeometry:
+    L = p.proximal_right_mm if side == "right" else p.proximal_left_mm
+    distal = p.distal_right_mm if side == "right" else p.distal_left_mm
+    b = (p.palm_width_mm / 2.0, p.pivot_height_mm)
+    a = (b[0] + p.ground_dx_mm, b[1] - p.ground_dz_mm)
+    u0 = np.array([math.sin(p.open_angle_rad), math.cos(p.open_angle_rad)])
+    d0 = tuple(np.asarray(b) + L * u0)
+    e0 = tuple(np.asarray(a) + L * u0)
+    ck, sk = math.cos(p.driver_kink_rad), math.sin(p.driver_kink_rad)
+    u_drv = np.array([ck * u0[0] - sk * u0[1], sk * u0[0] + ck * u0[1]])
+    c0 = tuple(np.asarray(a) + p.driver_fraction * L * u_drv)
+    pad_z0 = max(distal - p.pad_length_mm, lay.boss_r + p.layer_gap_mm)
+    loop = FiveBar(a=a, b=b, c0=c0, d0=d0, e0=e0)
+    return FingerGeometry(side, loop, L, distal, pad_z0, distal - pad_z0)
+
+
+def _geometry_problem(p: Params, lay: Layout, fingers: dict[str, FingerGeometry]) -> str:
+    """'' if the linkage can exist, else why not (one line)."""
+    min_span = 2.0 * lay.hole_r + p.min_wall_mm
+    for side, f in fingers.items():
+        spans = {"driver": p.driver_fraction * f.proximal_mm, "coupler": f.loop.coupler_length,
+                 "spring_link": f.proximal_mm}
+        for name, span in spans.items():
+            if span < min_span:
+                return (f"{side} {name} pin spacing {span:.2f} mm < {min_span:.2f} mm "
+                        f"(two pin holes and a {p.min_wall_mm:g} mm wall)")
+        if f.pad_len_mm < p.min_pad_length_mm:
+            return (f"{side} distal length {f.distal_mm:.2f} mm leaves a {f.pad_len_mm:.2f} mm pad "
+                    f"(< {p.min_pad_length_mm:g} mm) above pin D")
+        if not f.loop.closes():
+            return f"{side} finger loop is degenerate at the open state"
+    return ""
+
+
+def _is_symmetric(p: Params) -> bool:
+    return p.proximal_left_mm == p.proximal_right_mm and p.distal_left_mm == p.distal_right_mm
+
+
+def _part(p: Params, base: str, side: str) -> str:
+    return base if _is_symmetric(p) else f"{base}_{side}"
+
+
+FINGER_PARTS = ("driver", "coupler", "spring_link", "follower", "pad")
+
+
+# ------------------------------------------------------------------------------------------------------------
+# kinematics
+# ------------------------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Kinematics:
+    """The robotiq_like mechanism's kinematics (protocol: docs/ARCHITECTURE.md). All mm / rad."""
+
+    ok: bool
+    reason: FailureReason
+    message: str
+    params: Params
+    fingers: tuple[str, ...]
+    instances: tuple[Instance, ...]
+    link_roles: dict[str, str]
+    q_limits_rad: tuple[float, float]
+    curl_limit_rad: float
+    joints: tuple[Joint, ...]
+    geometry: dict[str, FingerGeometry]
+    layout: Layout
+    servo_xz_mm: tuple[float, float]
+
+    # -- per finger --------------------------------------------------------------------------------------
+    def _right_frame_poses(self, side: str, q_driver_rad, q_spring_rad) -> dict[str, np.ndarray]:
+        f = self.geometry[side]
+        lay = self.layout
+        st = f.loop.solve(q_driver_rad, q_spring_rad)
+        a = np.broadcast_to(np.asarray(f.loop.a), st.c.shape)
+        b = np.broadcast_to(np.asarray(f.loop.b), st.c.shape)
+        follower = pose_xz(st.d, st.theta_follower, lay.y_follower)
+        return {
+            "driver": pose_xz(a, st.theta_driver, lay.y_driver),
+            "coupler": pose_xz(st.c, st.theta_coupler, lay.y_coupler),
+            "spring_link": pose_xz(b, st.theta_spring, lay.y_spring),
+            "follower": follower,
+            "pad": follower,
+            "pin_a": pose_xz(a, st.theta_driver, _pin_a_centre(lay, self.params)),
+            "pin_b": pose_xz(b, st.theta_spring, 0.0),
+            "pin_c": pose_xz(st.c, st.theta_driver, (lay.y_driver + lay.y_coupler) / 2.0),
+            "pin_d": pose_xz(st.d, st.theta_spring, (lay.y_follower + lay.y_spring) / 2.0),
+            "pin_e": pose_xz(st.e, st.theta_coupler, (lay.y_follower + lay.y_coupler) / 2.0),
+            "driver_gear": pose_xz(a, st.theta_driver, lay.y_gear),
+        }
+
+    def finger_poses(self, finger: str, q_driver_rad, q_spring_rad) -> dict[str, np.ndarray]:
+        """Poses (m, 4, 4) of every instance of ``finger`` keyed by instance name; no closure -> NaN."""
+        if finger not in self.fingers:
+            raise ValueError(f"unknown finger {finger!r}; expected one of {self.fingers}")
+        poses = self._right_frame_poses(finger, q_driver_rad, q_spring_rad)
+        if finger == "left":
+            flip = rot_z_pi()
+            lay = self.layout
+            f = self.geometry["left"]
+            qd = np.atleast_1d(np.asarray(q_driver_rad, dtype=np.float64))
+            st_ok = np.isfinite(poses["follower"][:, 0, 0])
+            out = {k: np.matmul(flip, v) for k, v in poses.items()}
+            # the gear train sits on the -y side for both fingers: place the left gear and shaft explicitly.
+            # The left gear turns the other way; a half-tooth phase makes its gap face the right gear's tooth.
+            centre = np.array([[-f.loop.a[0], f.loop.a[1]]])
+            theta = math.pi - qd + math.pi / lay.gear_teeth
+            gear = pose_xz(centre, theta, lay.y_gear)
+            shaft = pose_xz(centre, theta, _pin_a_centre(lay, self.params))
+            n = max(gear.shape[0], st_ok.shape[0])
+            gear = np.broadcast_to(gear, (n, 4, 4)).copy()
+            shaft = np.broadcast_to(shaft, (n, 4, 4)).copy()
+            gear[~np.broadcast_to(st_ok, (n,))] = np.nan
+            shaft[~np.broadcast_to(st_ok, (n,))] = np.nan
+            out["driver_gear"] = gear
+            out["pin_a"] = shaft
+            poses = out
+        return {f"{finger}.{k}": v for k, v in poses.items()}
+
+    def static_poses(self) -> dict[str, np.ndarray]:
+        """Poses (4, 4) of the fixed parts: base, adapter, servo, servo_pinion (pinion shown at q = 0)."""
+        sx, sz = self.servo_xz_mm
+        pin = pose_xz(np.array([[sx, sz]]), 0.0, self.layout.y_gear)[0]
+        servo = translation(*_servo_offset(self))
+        adapter = translation(0.0, _adapter_centre_y(self), _base_bottom(self.params, self))
+        return {"base": np.eye(4), "adapter": adapter, "servo": servo, "servo_pinion": pin}
+
+    def assembly_poses(self, q_driver_rad, q_spring_rad=None) -> dict[str, np.ndarray]:
+        qd = np.atleast_1d(np.asarray(q_driver_rad, dtype=np.float64))
+        qs = qd if q_spring_rad is None else q_spring_rad
+        out: dict[str, np.ndarray] = {}
+        for finger in self.fingers:
+            out.update(self.finger_poses(finger, qd, qs))
+        m = next(iter(out.values())).shape[0]
+        for k, v in self.static_poses().items():
+            out[k] = np.broadcast_to(v, (m, 4, 4)).copy()
+        return out
+
+    # -- scalar functions of the driver angle (parallel mode) --------------------------------------------
+    def _pad_face_x(self, side: str, q) -> np.ndarray:
+        f = self.geometry[side]
+        st = f.loop.solve(q, q)
+        return st.d[:, 0] - self.params.pad_inset_mm
+
+    def jaw_gap_mm(self, q_driver_rad) -> np.ndarray:
+        """Pad face to pad face along x [mm] in parallel mode (negative = the pads would overlap)."""
+        return self._pad_face_x("right", q_driver_rad) + self._pad_face_x("left", q_driver_rad)
+
+    def pad_height_mm(self, q_driver_rad) -> np.ndarray:
+        """Pad centre height along +z [mm] in parallel mode (mean of both fingers)."""
+        h = []
+        for side in self.fingers:
+            f = self.geometry[side]
+            st = f.loop.solve(q_driver_rad, q_driver_rad)
+            h.append(st.d[:, 1] + f.pad_z0_mm + f.pad_len_mm / 2.0)
+        return np.mean(h, axis=0)
+
+    def follower_curl_rad(self, finger: str, q_driver_rad, q_spring_rad) -> np.ndarray:
+        """Follower rotation from its parallel-mode orientation, positive = curling inward [rad]."""
+        return self.geometry[finger].loop.solve(q_driver_rad, q_spring_rad).theta_follower
+
+    # -- drive -------------------------------------------------------------------------------------------
+    def driver_from_servo_rad(self, servo_rad) -> np.ndarray:
+        return np.asarray(servo_rad, dtype=np.float64) / self.layout.ratio
+
+    def servo_from_driver_rad(self, q_rad) -> np.ndarray:
+        return np.asarray(q_rad, dtype=np.float64) * self.layout.ratio
+
+    def driver_torque_ratio(self, q_rad) -> np.ndarray:
+        """Pad normal force [N] per N*mm of servo torque, parallel mode, equal force on both pads.
+
+        Virtual work: F * (dx_r/dq + dx_l/dq) = tau_servo * ratio * efficiency, dx/dq = L cos(a0 - q).
+        """
+        q = np.atleast_1d(np.asarray(q_rad, dtype=np.float64))
+        a0 = self.params.open_angle_rad
+        lever = sum(self.geometry[s].proximal_mm * np.abs(np.cos(a0 - q)) for s in self.fingers)
+        with np.errstate(divide="ignore"):
+            return self.layout.ratio * self.params.drive_efficiency / lever
+
+
+def _pin_a_centre(lay: Layout, p: Params) -> float:
+    lo = lay.y_gear - p.gear_thickness_mm / 2.0
+    hi = lay.slot_half + p.cheek_thickness_mm
+    return (lo + hi) / 2.0
+
+
+def _pin_lengths(lay: Layout, p: Params) -> dict[str, float]:
+    t, g = p.link_thickness_mm, p.layer_gap_mm
+    return {"pin_a": lay.slot_half + p.cheek_thickness_mm - (lay.y_gear - p.gear_thickness_mm / 2.0),
+            "pin_b": 2.0 * (lay.slot_half + p.cheek_thickness_mm), "link_pin": 2.0 * t + g}
+
+
+def _instances(p: Params) -> tuple[tuple[Instance, ...], tuple[Joint, ...]]:
+    inst = [Instance("base", "base", None, "base"), Instance("adapter", "adapter", None, "base"),
+            Instance("servo", "servo", None, "base"), Instance("servo_pinion", "servo_pinion", None, "base")]
+    joints = []
+    c = p.print_clearance_mm
+    for side in ("left", "right"):
+        for part in FINGER_PARTS:
+            inst.append(Instance(f"{side}.{part}", _part(p, part, side), side, part))
+        inst.append(Instance(f"{side}.driver_gear", "driver_gear", side, "driver"))
+        inst.append(Instance(f"{side}.pin_a", "pin_a", side, "driver"))
+        inst.append(Instance(f"{side}.pin_b", "pin_b", side, "spring_link"))
+        inst.append(Instance(f"{side}.pin_c", "link_pin", side, "driver"))
+        inst.append(Instance(f"{side}.pin_d", "link_pin", side, "spring_link"))
+        inst.append(Instance(f"{side}.pin_e", "link_pin", side, "coupler"))
+        s = side
+        joints += [Joint("base", f"{s}.driver", f"{s}.pin_a", c), Joint("base", f"{s}.spring_link", f"{s}.pin_b", c),
+                   Joint(f"{s}.driver", f"{s}.coupler", f"{s}.pin_c", c),
+                   Joint(f"{s}.spring_link", f"{s}.follower", f"{s}.pin_d", c),
+                   Joint(f"{s}.coupler", f"{s}.follower", f"{s}.pin_e", c)]
+    return tuple(inst), tuple(joints)
+
+
+LINK_ROLES = {"base": "ground", "driver": "drive", "coupler": "drive", "spring_link": "proximal",
+              "follower": "distal", "pad": "distal"}
+
+
+def _servo_xz(lay: Layout, fr: FingerGeometry) -> tuple[float, float]:
+    """Servo shaft (pinion centre): straight below the right driver pivot, at the gear-mesh distance."""
+    r_gear = lay.gear_module * lay.gear_teeth / 2.0
+    r_pin = lay.gear_module * lay.pinion_teeth / 2.0
+    return fr.loop.a[0], fr.loop.a[1] - r_gear - r_pin
+
+
+def kinematics(p: Params) -> Kinematics:
+    """The mechanism's kinematics; never raises for in-bounds params (check ``.ok`` / ``.reason``)."""
+    lay = _layout(p)
+    fingers = {s: _finger(p, s, lay) for s in ("left", "right")}
+    problem = _geometry_problem(p, lay, fingers)
+    inst, joints = _instances(p)
+    return Kinematics(
+        ok=not problem, reason=FailureReason.GEOMETRY_INVALID if problem else FailureReason.NONE,
+        message=problem, params=p, fingers=("left", "right"), instances=inst, link_roles=dict(LINK_ROLES),
+        q_limits_rad=(0.0, p.q_max_rad), curl_limit_rad=p.curl_limit_rad, joints=joints, geometry=fingers,
+        layout=lay, servo_xz_mm=_servo_xz(lay, fingers["right"]))
+
+
+# ------------------------------------------------------------------------------------------------------------
+# solids
+# ------------------------------------------------------------------------------------------------------------
+
+def build(p: Params, *, fidelity: str = "optimiser") -> BuildResult:
+    """Named solids, each in its own part frame (see README). Never raises for in-bound params."""
+    t0 = time.perf_counter()
+    try:
+        check_bounds(p)
+    except Exception as exc:  # noqa: BLE001 - out of bounds is a reason here, a UserError at the CLI
+        return BuildResult(False, FailureReason.OUT_OF_BOUNDS, str(exc), build_s=time.perf_counter() - t0)
+    kin = kinematics(p)
+    if not kin.ok:
+        return BuildResult(False, kin.reason, kin.message, build_s=time.perf_counter() - t0)
+    try:
+        solids, parts = _build_solids(p, kin, fidelity)
+    except Exception as exc:  # noqa: BLE001 - an OCP/cadquery exception is a build failure, not a crash
+        return BuildResult(False, FailureReason.BUILD_FAILED, f"{type(exc).__name__}: {exc}",
+                           build_s=time.perf_counter() - t0)
+    for name, s in solids.items():
+        if not s.isValid():
+            return BuildResult(False, FailureReason.INVALID_SOLID, f"solid '{name}' is not a valid B-rep",
+                               solids=solids, parts=parts, build_s=time.perf_counter() - t0)
+    return BuildResult(True, FailureReason.NONE, "", solids=solids, parts=parts, build_s=time.perf_counter() - t0)
+
+
+_FIXED_CACHE: dict[tuple, object] = {}
+
+
+def _cached(key: tuple, make):
+    """Per-process cache for solids that depend only on the fixed params they read (key = those values)."""
+    if key not in _FIXED_CACHE:
+        if len(_FIXED_CACHE) > 256:
+            _FIXED_CACHE.clear()
+        _FIXED_CACHE[key] = make()
+    return _FIXED_CACHE[key]
+
+
+def _build_solids(p: Params, kin: Kinematics, fidelity: str):
+    from gripcad.cad import shapes as sh
+
+    lay = kin.layout
+    t, w, hr = p.link_thickness_mm, 2.0 * lay.boss_r, lay.hole_r
+    teeth = fidelity == "print"
+    solids: dict[str, object] = {}
+    parts: list[PartSpec] = []
+    sym = _is_symmetric(p)
+    for side in (("right",) if sym else ("left", "right")):
+        f = kin.geometry[side]
+        lp = f.loop
+        a, b, c0, d0, e0 = (np.asarray(v) for v in (lp.a, lp.b, lp.c0, lp.d0, lp.e0))
+        qty = 2 if sym else 1
+        for name, vec in (("driver", c0 - a), ("coupler", e0 - c0), ("spring_link", d0 - b)):
+            key = ("link", tuple(np.round(vec, 9)), t, w, hr)
+            solids[_part(p, name, side)] = _cached(key, lambda vec=vec: sh.link(
+                (0.0, 0.0), vec, width_mm=w, thickness_mm=t, hole_r_mm=hr))
+        fkey = ("follower", tuple(np.round(e0 - d0, 9)), round(f.distal_mm, 9), round(f.pad_z0_mm, 9), t, w, hr,
+                p.pad_inset_mm, p.pad_thickness_mm, p.finger_width_mm, p.link_width_mm, p.min_wall_mm)
+        solids[_part(p, "follower", side)] = _cached(fkey, lambda f=f: _follower(p, f, lay, sh))
+        pad_x0 = -p.pad_inset_mm
+        solids[_part(p, "pad", side)] = sh.box(
+            pad_x0, pad_x0 + p.pad_thickness_mm, -p.finger_width_mm / 2.0, p.finger_width_mm / 2.0,
+            f.pad_z0_mm, f.pad_z0_mm + f.pad_len_mm)
+        for base in FINGER_PARTS:
+            parts.append(PartSpec(_part(p, base, side), qty, "PLA", True))
+    m = lay.gear_module
+    solids["driver_gear"] = _cached(
+        ("gear", lay.gear_teeth, round(m, 12), p.gear_thickness_mm, p.pin_diameter_mm, teeth),
+        lambda: sh.gear(lay.gear_teeth, m, p.gear_thickness_mm, p.pin_diameter_mm / 2.0, teeth_geometry=teeth))
+    solids["servo_pinion"] = _cached(
+        ("pinion", lay.pinion_teeth, round(m, 12), p.gear_thickness_mm, teeth),
+        lambda: sh.gear(lay.pinion_teeth, m, p.gear_thickness_mm, PINION_BORE_MM / 2.0, teeth_geometry=teeth))
+    for name, length in _pin_lengths(lay, p).items():
+        solids[name] = _cached(("pin", p.pin_diameter_mm, round(length, 9)),
+                               lambda length=length: sh.pin(p.pin_diameter_mm, length))
+    solids["servo"] = _cached(("servo",), lambda: _servo_body(sh))
+    solids["base"] = _base(p, kin, sh)
+    solids["adapter"] = _cached(("adapter", p.adapter_bolt_circle_mm, p.adapter_bolt_count, p.adapter_bolt_hole_mm,
+                                 p.adapter_thickness_mm, p.min_wall_mm), lambda: _adapter(p, sh))
+    parts += [PartSpec("driver_gear", 2, "PLA", True), PartSpec("servo_pinion", 1, "PLA", True),
+              PartSpec("pin_a", 2, "steel", False), PartSpec("pin_b", 2, "steel", False),
+              PartSpec("link_pin", 6, "steel", False), PartSpec("servo", 1, "purchased", False),
+              PartSpec("base", 1, "PLA", True), PartSpec("adapter", 1, "PLA", True)]
+    return solids, tuple(parts)
+
+
+PINION_BORE_MM = 5.0  # the pinion is screwed onto the MG996R's 25T horn; its bore clears the horn screw
+
+
+def _follower(p: Params, f: FingerGeometry, lay: Layout, sh):
+    """Follower in its frame (origin at pin D): D-E web, a spine behind the pad, a pad seat of finger width."""
+    e_rel = np.asarray(f.loop.e0) - np.asarray(f.loop.d0)
+    web = sh.link((0.0, 0.0), e_rel, width_mm=2.0 * lay.boss_r, thickness_mm=p.link_thickness_mm,
+                  hole_r_mm=lay.hole_r)
+    x0 = -p.pad_inset_mm + p.pad_thickness_mm  # the pad's back face
+    x1 = x0 + max(p.link_width_mm / 2.0, p.min_wall_mm + 2.0)
+    # the spine starts inside the D boss (above its hole plus a wall) so that the union is one solid
+    z_lo = lay.hole_r + p.min_wall_mm
+    xs0, xs1 = max(x0, -0.9 * lay.boss_r), min(x1, 0.9 * lay.boss_r)
+    if not (xs0 < xs1 and math.hypot(max(abs(xs0), abs(xs1)), z_lo) < lay.boss_r):
+        raise ValueError("pad seat does not meet the follower boss")
+    spine = sh.box(xs0, xs1, -p.link_thickness_mm / 2.0, p.link_thickness_mm / 2.0, z_lo, f.pad_z0_mm + 0.01)
+    seat = sh.box(x0, x1, -p.finger_width_mm / 2.0, p.finger_width_mm / 2.0, f.pad_z0_mm, f.distal_mm)
+    return sh.single_solid(sh.fuse(web, spine, seat))
+
+
+def _servo_offset(kin: Kinematics) -> tuple[float, float, float]:
+    """Servo frame origin in the gripper frame: body centre in x-z, top (shaft side) face in y."""
+    sx, sz = kin.servo_xz_mm
+    top_y = -(kin.layout.slot_half + kin.params.cheek_thickness_mm)
+    return (sx - SERVO_SHAFT_OFFSET_MM, top_y, sz)
+
+
+def _servo_body(sh):
+    """MG996R envelope in its frame: body centre at x = 0, z = 0, top (shaft side) at y = 0, body towards +y."""
+    L, W, H = SERVO_BODY_MM
+    tab_y0 = H - SERVO_TAB_HEIGHT_MM - SERVO_TAB_THICK_MM
+    body = sh.box(-L / 2, L / 2, 0.0, H, -W / 2, W / 2)
+    tabs = sh.box(-SERVO_TAB_LENGTH_MM / 2, SERVO_TAB_LENGTH_MM / 2, tab_y0, tab_y0 + SERVO_TAB_THICK_MM, -W / 2, W / 2)
+    horn = sh.cylinder_y(SERVO_SHAFT_OFFSET_MM, 0.0, 3.0, 6.0, -3.0 + 0.01)
+    return sh.single_solid(sh.fuse(body, tabs, horn))
+
+
+def _base_bottom(p: Params, kin: Kinematics) -> float:
+    _, sz = kin.servo_xz_mm
+    return min(sz - SERVO_BODY_MM[1] / 2.0 - p.print_clearance_mm - 3.0 * p.min_wall_mm, -10.0)
+
+
+def _adapter_centre_y(kin: Kinematics) -> float:
+    _, oy, _ = _servo_offset(kin)
+    return oy + SERVO_BODY_MM[2] / 2.0
+
+
+def _base(p: Params, kin: Kinematics, sh):
+    """Palm housing: a block below the palm face (z <= 0) holding the servo, two cheeks above it carrying the
+    four pivot bores; the gear train runs outside the -y face. One fuse + one multi-tool cut."""
+    lay = kin.layout
+    fr = kin.geometry["right"]
+    ax, az = fr.loop.a
+    bx, bz = fr.loop.b
+    c = p.print_clearance_mm
+    L, W, H = SERVO_BODY_MM
+    ox, oy, oz = _servo_offset(kin)
+    y_front = oy
+    y_back = oy + H + c + 2.0 * p.min_wall_mm
+    margin = 2.0 * p.min_wall_mm
+    x_lo = min(-(ax + lay.boss_r + p.min_wall_mm), ox - SERVO_TAB_LENGTH_MM / 2.0 - margin)
+    x_hi = max(ax + lay.boss_r + p.min_wall_mm, ox + SERVO_TAB_LENGTH_MM / 2.0 + margin)
+    x_half = max(-x_lo, x_hi)  # symmetric so the palm face is centred on the gripper frame
+    z_bot = _base_bottom(p, kin)
+    block = sh.box(-x_half, x_half, y_front, y_back, z_bot, 0.0)
+    top = max(az, bz) + lay.boss_r + p.min_wall_mm
+    cheek_x = max(ax, bx) + lay.boss_r + p.min_wall_mm
+    cheeks = [sh.box(-cheek_x, cheek_x, y0, y1, -0.01, top)
+              for y0, y1 in ((lay.slot_half, lay.slot_half + p.cheek_thickness_mm),
+                             (-lay.slot_half - p.cheek_thickness_mm, -lay.slot_half))]
+    body = sh.fuse(block, *cheeks)
+    tab_y = oy + H - SERVO_TAB_HEIGHT_MM  # the tab seat (the tabs' lower face rests here)
+    tools = [
+        sh.box(ox - L / 2 - c, ox + L / 2 + c, y_front - 1.0, oy + H + c, oz - W / 2 - c, oz + W / 2 + c),
+        sh.box(ox - SERVO_TAB_LENGTH_MM / 2 - c, ox + SERVO_TAB_LENGTH_MM / 2 + c, y_front - 1.0, tab_y,
+               oz - W / 2 - c, oz + W / 2 + c),
+    ]
+    for sx in (-1, 1):
+        for sz in (-1, 1):  # servo screws: pilot holes for self-tapping M4 below the tabs
+            tools.append(sh.cylinder_y(ox + sx * SERVO_HOLES_MM[0] / 2, oz + sz * SERVO_HOLES_MM[1] / 2,
+                                       SERVO_HOLE_D_MM / 2.0 - 0.5, 16.0, tab_y + 7.99))
+    bore_len = 2.0 * (y_back - y_front) + 20.0
+    for x, z in ((ax, az), (-ax, az), (bx, bz), (-bx, bz)):
+        tools.append(sh.cylinder_y(x, z, p.pin_diameter_mm / 2.0 + c, bore_len, 0.0))
+    yc = _adapter_centre_y(kin)
+    for x, y in _adapter_screw_xy(p):  # tapped holes for the adapter screws
+        tools.append(sh.cylinder_z(x, yc + y, ADAPTER_SCREW_TAP_MM / 2.0, z_bot - 1.0, z_bot + 8.0))
+    return sh.single_solid(sh.cut(body, *tools))
+
+
+ADAPTER_SCREW_TAP_MM, ADAPTER_SCREW_CLEAR_MM = 2.5, 3.4  # M3 screws, base to adapter
+
+
+def _adapter_screw_xy(p: Params) -> list[tuple[float, float]]:
+    """Four M3 screws fixing the adapter to the base, on a square inside the bolt circle (adapter frame)."""
+    h = max(p.adapter_bolt_circle_mm / 2.0 - p.adapter_bolt_hole_mm - 3.0, 6.0) / math.sqrt(2.0)
+    return [(sx * h, sy * h) for sx in (-1, 1) for sy in (-1, 1)]
+
+
+def _adapter(p: Params, sh):
+    """Baxter adapter plate in its frame: top face at z = 0 centred on the origin (UNVERIFIED default bolt
+    pattern: ISO 9409-1-50-4-M6, 4 x M6 on a 50 mm circle)."""
+    z0 = -p.adapter_thickness_mm
+    r_plate = p.adapter_bolt_circle_mm / 2.0 + p.adapter_bolt_hole_mm / 2.0 + 2.0 * p.min_wall_mm + 2.0
+    n = int(p.adapter_bolt_count)
+    ang = np.arange(n) * 2.0 * math.pi / n + math.pi / n
+    tools = [sh.cylinder_z(p.adapter_bolt_circle_mm / 2 * math.cos(a), p.adapter_bolt_circle_mm / 2 * math.sin(a),
+                           p.adapter_bolt_hole_mm / 2.0, z0 - 1.0, 1.0) for a in ang]
+    tools += [sh.cylinder_z(x, y, ADAPTER_SCREW_CLEAR_MM / 2.0, z0 - 1.0, 1.0) for x, y in _adapter_screw_xy(p)]
+    plate = sh.cylinder_z(0.0, 0.0, r_plate, z0, 0.0)
+    return sh.single_solid(sh.cut(plate, *tools))
+
+
+def parameter_table() -> list[dict]:
+    """Rows for ``gripcad template show`` and the README."""
+    return [{"name": i.name, "unit": i.unit, "default": i.default, "bounds": list(i.bounds) if i.bounds else None,
+             "design": i.design, "doc": i.doc} for i in schema(Params)]
