@@ -320,4 +320,9 @@ def _run_and_write(args, opts, problem, config, x0, executor, run_dir, resume, t
          f"{report.feasible}; optimised >= baseline: {table['optimised_objective_at_least_baseline']}",
          quiet=args.quiet)
     print(str(run_dir))
+    if not (best.feasible and report.feasible):
+        why = best.reason.value if not best.feasible else report.reason.value
+        print(f"gripcad: no feasible design found: the winner fails {why} (see {run_dir / 'constraints.json'}); "
+              f"try more --generations or wider bounds", file=sys.stderr)
+        return 3
     return 0

@@ -152,7 +152,8 @@ def _grasp_score(kin, meshes, grasp_object, settings: GraspSettings):
     cfg = GraspConfig(metric=settings.metric, n_grasps=settings.n_grasps, top_k=settings.top_k, seed=settings.seed)
     score = quality.evaluate_design(kin, meshes, grasp_object, cfg)
     t = getattr(score, "timings", None)
-    closing_s = float(getattr(t, "closing_s", 0.0)) if t is not None else 0.0
+    # model_s (pose tables, probes) is part of closing the design on the object
+    closing_s = float(getattr(t, "closing_s", 0.0)) + float(getattr(t, "model_s", 0.0)) if t is not None else 0.0
     metric_s = float(getattr(t, "metric_s", 0.0)) if t is not None else 0.0
     return float(score.best), float(score.top_k), closing_s, metric_s
 

@@ -98,7 +98,10 @@ def table_one(baseline: CandidateResult, optimised: CandidateResult, parallel: C
         "columns": {"parallel_jaw": col(parallel), "baseline_adaptive": col(baseline),
                     "optimised_adaptive": col(optimised)},
         "comparison": rows,
-        "optimised_objective_at_least_baseline": bool(optimised.objective <= baseline.objective),
+        "optimised_feasible": optimised.feasible,
+        "baseline_feasible": baseline.feasible,
+        # feasible and no worse than the baseline (always true against an infeasible baseline)
+        "optimised_objective_at_least_baseline": bool(optimised.feasible and optimised.objective <= baseline.objective),
     }
 
 

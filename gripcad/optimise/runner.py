@@ -3,7 +3,8 @@
 This is scipy's own ``DifferentialEvolutionSolver`` (the engine behind ``scipy.optimize.differential_evolution``)
 driven with ``next(solver)`` instead of ``solve()``, so that the full state can be saved between generations
 (:mod:`gripcad.optimise.checkpoint`). With ``polish=False`` and ``updating='deferred'`` the result is the same as
-``differential_evolution(..., workers=<map>)`` with the same settings (a test proves it).
+``differential_evolution(..., workers=<map>)`` with the same settings (a test proves it), except that the
+convergence test (``tol``) only counts once every member is feasible (see ``_converged``).
 
 Energies come from a batched map (``workers=``): the trial population is quantised to print resolution,
 looked up in the driver's :class:`CandidateCache`, and only unseen candidates go to the executor. Candidate
@@ -121,6 +122,13 @@ class BatchEvaluator:
         return out
 
 
+def _converged(solver) -> bool:
+    """scipy's relative convergence test, counted only once the whole population is feasible: an infeasible
+    population sits near INFEASIBLE_BASE, where a 1 % relative spread would falsely read as converged."""
+    feasible = bool(np.all(solver.population_energies < obj_mod.INFEASIBLE_BASE))
+    return feasible and bool(solver.converged())
+
+
 def make_solver(problem, config: DEConfig, evaluator, x0=None):
     """A fresh scipy solver for ``problem``; the same arguments always build the same initial state."""
     from scipy.optimize._differentialevolution import DifferentialEvolutionSolver
@@ -185,7 +193,7 @@ def run_de(problem, executor, config: DEConfig, *, x0=None, checkpoint_path=None
             converged = True
             break
         gen += 1
-        converged = bool(solver.converged())
+        converged = _converged(solver)
         dt = time.perf_counter() - tg
         n_new = len(cache) - before
         energies = solver.population_energies

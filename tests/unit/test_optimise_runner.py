@@ -158,3 +158,23 @@ def test_dask_local_cluster_equals_serial():
         finally:
             ex.close()
     _same(serial, on_dask)
+
+
+@dataclass
+class NeverFeasible(AnalyticProblem):
+    """Every candidate violates by a slightly different amount: the population sits at ~INFEASIBLE_BASE."""
+
+    def evaluate(self, xq) -> CandidateResult:
+        pen = 1.0 + float(np.sum(xq)) / 300.0
+        return CandidateResult(x=tuple(xq), names=self.names, objective=obj_mod.infeasible_objective(pen),
+                               feasible=False, penalty=pen, reason=FailureReason.SELF_INTERSECTION)
+
+
+def test_infeasible_population_never_counts_as_converged():
+    prob = NeverFeasible()
+    cfg = DEConfig(maxiter=6, popsize=5, seed=1)  # scipy's default tol 0.01 would stop after generation 1
+    res = run_de(prob, SerialExecutor(prob), cfg, x0=X0)
+    assert res.generations == 6 and not res.converged
+    # graded penalties still guide DE: the best violation shrank from the initial population's best
+    assert res.stats[-1].best_objective <= res.stats[0].best_objective
+    assert not res.best.feasible and res.reasons == {"self_intersection": res.n_evaluated}
