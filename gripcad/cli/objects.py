@@ -105,7 +105,8 @@ def _info(args) -> int:
         f"centre of mass {vec(obj.source_com_mm, '.3f')} mm in the source frame ({obj.com_method}); "
         f"the object frame puts it at the origin",
         f"watertight    {'yes' if obj.watertight else 'no'}; shells {obj.n_shells} (bodies {obj.n_bodies}, "
-        f"voids {obj.n_voids}); non-manifold edges {obj.n_nonmanifold_edges}; open edges {obj.n_open_edges}",
+        f"voids {obj.n_voids}, sheets {obj.n_sheets}); non-manifold edges {obj.n_nonmanifold_edges}; "
+        f"open edges {obj.n_open_edges}",
         f"topology      Euler {obj.euler}, genus {genus}",
         f"mass assumed  {obj.mass_kg:g} kg",
         f"cache key     {obj.key}",

@@ -60,3 +60,7 @@ DEGENERATE_AREA_MM2 = 1e-12
 
 MIN_VOLUME_RATIO = 1e-6
 """A mesh whose |volume| is below this fraction of its bounding-box volume is treated as zero-volume."""
+
+SHEET_VOLUME_RATIO = 1e-9
+"""A shell enclosing less than this fraction of the bounding-box volume is a zero-volume sheet, not a body or
+void (EGAD B4 has a two-face fin on its non-manifold edge; A3's smallest real voids are ~1e-7 of the box)."""

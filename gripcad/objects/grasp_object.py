@@ -38,6 +38,7 @@ class GraspObject:
     n_shells: int
     n_voids: int
     n_bodies: int
+    n_sheets: int
     n_open_edges: int
     n_nonmanifold_edges: int
     euler: int
@@ -92,6 +93,7 @@ class GraspObject:
             "shells": self.n_shells,
             "voids": self.n_voids,
             "bodies": self.n_bodies,
+            "sheets": self.n_sheets,
             "open_edges": self.n_open_edges,
             "nonmanifold_edges": self.n_nonmanifold_edges,
             "euler": self.euler,

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gripcad.errors import DataError
-from gripcad.objects.defaults import MIN_VOLUME_RATIO
+from gripcad.objects.defaults import MIN_VOLUME_RATIO, SHEET_VOLUME_RATIO
 
 
 @dataclass(frozen=True)
@@ -32,6 +32,7 @@ class SolidFacts:
     n_shells: int  # connected face components
     n_voids: int  # shells nested at odd depth (cavities)
     n_bodies: int  # shells at depth 0 (separate pieces)
+    n_sheets: int  # zero-volume shells (e.g. a double-sided fin on a non-manifold edge, EGAD B4)
     n_open_edges: int
     n_nonmanifold_edges: int  # edges shared by more than two faces
     euler: int  # V - E + F
@@ -60,7 +61,7 @@ def _depths(mesh, labels: np.ndarray, n: int) -> np.ndarray:
     v, f = mesh.vertices, mesh.faces
     first = np.zeros(n, dtype=np.int64)
     first[labels[::-1]] = np.arange(len(labels))[::-1]  # first face of each shell
-    probe = v[f[first, 0]]  # (n, 3) one vertex per shell
+    probe = v[f[first]].mean(axis=1)  # (n, 3) a face centroid per shell: off any vertex/edge it may share
     lo = np.full((n, 3), np.inf)
     hi = np.full((n, 3), -np.inf)
     fv = v[f]  # (m, 3, 3)
@@ -126,7 +127,7 @@ def solid_facts(mesh) -> tuple[object, SolidFacts, tuple[str, ...]]:
         if hull_vol <= MIN_VOLUME_RATIO * max(bbox_vol, 1e-300) or hull_vol <= 0.0:
             raise DataError("the mesh is flat (zero volume): a graspable object needs a 3-D solid")
         com = (mesh.triangles_center * mesh.area_faces[:, None]).sum(axis=0) / area
-        facts = SolidFacts(hull_vol, com, area, False, winding, n, 0, n, n_open, n_nonmanifold, euler, None,
+        facts = SolidFacts(hull_vol, com, area, False, winding, n, 0, n, 0, n_open, n_nonmanifold, euler, None,
                            "convex_hull", "surface_centroid")
         return mesh, facts, tuple(warnings)
 
@@ -147,13 +148,17 @@ def solid_facts(mesh) -> tuple[object, SolidFacts, tuple[str, ...]]:
     if not volume > MIN_VOLUME_RATIO * bbox_vol:
         raise DataError(f"the mesh encloses zero volume ({volume:.3g} mm^3): it is flat or degenerate, not a solid")
     com = moms.sum(axis=0) / volume + ref
-    n_voids = int((depth % 2 == 1).sum())
-    n_bodies = int((depth == 0).sum())
+    sheet = np.abs(vols) <= SHEET_VOLUME_RATIO * bbox_vol
+    n_sheets = int(sheet.sum())
+    n_voids = int(((depth % 2 == 1) & ~sheet).sum())
+    n_bodies = int(((depth == 0) & ~sheet).sum())
     if n > 1:
-        warnings.append(f"{n} shells: {n_bodies} bod{'y' if n_bodies == 1 else 'ies'}, {n_voids} internal void(s) "
-                        f"(volume and centre of mass subtract the voids; separate bodies move as one rigid object)")
+        sheets = f", {n_sheets} zero-volume sheet(s)" if n_sheets else ""
+        warnings.append(f"{n} shells: {n_bodies} bod{'y' if n_bodies == 1 else 'ies'}, {n_voids} internal void(s)"
+                        f"{sheets} (volume and centre of mass subtract the voids; separate bodies move as one "
+                        f"rigid object)")
     watertight = n_nonmanifold == 0
     genus = (2 * n - euler) // 2 if watertight and (2 * n - euler) % 2 == 0 else None
-    facts = SolidFacts(volume, com, area, watertight, winding, n, n_voids, n_bodies, 0, n_nonmanifold, euler, genus,
-                       "signed_integral", "volume")
+    facts = SolidFacts(volume, com, area, watertight, winding, n, n_voids, n_bodies, n_sheets, 0, n_nonmanifold,
+                       euler, genus, "signed_integral", "volume")
     return mesh, facts, tuple(warnings)

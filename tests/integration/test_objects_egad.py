@@ -77,6 +77,7 @@ def test_nonmanifold_egad_objects_warn_but_load(egad_dir, name, nonmanifold):
     raw = trimesh.load(egad_dir / f"{name}.obj", process=False, force="mesh")
     assert not obj.watertight and obj.genus is None and obj.n_open_edges == 0
     assert obj.n_nonmanifold_edges == nonmanifold
+    assert obj.n_bodies == 1 and obj.n_sheets >= 1  # a zero-volume fin hangs on the non-manifold edge
     assert any("non-manifold edges" in w and "still exact" in w for w in obj.warnings)
     assert obj.volume_mm3 == pytest.approx(raw.volume * obj.scale**3, rel=1e-4)
     assert obj.mesh.center_mass == pytest.approx([0.0, 0.0, 0.0], abs=1e-6)

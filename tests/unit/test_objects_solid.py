@@ -51,6 +51,15 @@ def test_separate_bodies():
     assert f.com_mm == pytest.approx([0.0, 0.0, 0.0], abs=1e-9)
 
 
+def test_zero_volume_sheet_is_neither_body_nor_void():
+    fin = trimesh.Trimesh([[30.0, 0.0, 0.0], [40.0, 0.0, 0.0], [30.0, 10.0, 0.0]], [[0, 1, 2], [0, 2, 1]],
+                          process=False)
+    _, f, warnings = solid_facts(_concat(_box((20.0, 20.0, 20.0)), fin))
+    assert (f.n_shells, f.n_bodies, f.n_voids, f.n_sheets) == (2, 1, 0, 1)
+    assert f.volume_mm3 == pytest.approx(8000.0, abs=1e-6)
+    assert any("1 zero-volume sheet(s)" in w for w in warnings)
+
+
 def test_small_hole_is_filled_with_warning():
     b = trimesh.creation.box(extents=(40.0, 30.0, 20.0))
     mesh, f, warnings = solid_facts(trimesh.Trimesh(b.vertices, b.faces[2:], process=False))
