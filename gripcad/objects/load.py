@@ -26,7 +26,9 @@ def resolve(name_or_path: str | os.PathLike, *, egad_dir=None, download: bool = 
     close = registry.closest_names(text)
     looks_like_file = path.suffix.lower().lstrip(".") in SUPPORTED_SUFFIXES or os.sep in text
     if looks_like_file:
-        raise DataError(f"mesh file {text} does not exist")
+        stem = registry.closest_names(path.stem, n=1) if path.parent == Path(".") else []
+        egad_hint = f"; for the EGAD object pass its name, {stem[0]}" if stem and stem[0] == path.stem.upper() else ""
+        raise DataError(f"mesh file {text} does not exist{egad_hint}")
     hint = f"; did you mean {' or '.join(close)}?" if close else ""
     raise DataError(f"unknown object {text!r}: neither an EGAD name (A0..G6) nor an existing mesh file{hint}")
 

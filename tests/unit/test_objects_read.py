@@ -23,6 +23,12 @@ def test_missing_file(tmp_path):
         load_object(tmp_path / "nothere.obj")
 
 
+def test_missing_file_named_like_egad_hints_the_name(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(DataError, match=r"^mesh file e1.obj does not exist; for the EGAD object pass its name, E1$"):
+        load_object("e1.obj")
+
+
 def test_unknown_name_suggests():
     with pytest.raises(DataError, match=r"unknown object 'e1'.*did you mean E1\?"):
         load_object("e1")
