@@ -172,3 +172,14 @@ def test_context_manager_stops_the_servo_on_an_exception(board):
             _moving(g, dev)
             raise RuntimeError("user code failed")
     assert dev.received[-1] == "STOP" and not dev.moving and not g.connected
+
+
+def test_reset_with_a_bootloader_slower_than_the_reply_timeout():
+    """A real Uno's bootloader outlasts one reply timeout: the retry still sees the banner and says so."""
+    dev = SimulatedServo(clock=VirtualClock())
+    with PtyServer(dev, boot_delay_s=0.25) as server:
+        with gripper(server, timeout_s=0.15, retries=2) as g:
+            dev.inject(Faults(reset_on="MOVE"))
+            with pytest.raises(D.DeviceResetError, match="rebooted"):
+                g.move_to_position(100, wait=False)
+            assert not dev.moving and not dev.attached
