@@ -12,6 +12,7 @@ released by ``disconnect()``. Leaving the ``with`` block stops the servo, also o
 from __future__ import annotations
 
 import contextlib
+import os
 import time
 from dataclasses import dataclass
 
@@ -117,7 +118,8 @@ class Gripper:
             self._ser = serial.serial_for_url(self.port, baudrate=self.baudrate, timeout=self.timeout_s,
                                               write_timeout=self.timeout_s)
         except (serial.SerialException, OSError, ValueError) as exc:
-            reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            errno_ = getattr(exc, "errno", None)
+            reason = os.strerror(errno_) if isinstance(errno_, int) else (str(exc).splitlines() or [repr(exc)])[0]
             raise PortNotFoundError(f"cannot open serial port {self.port} ({reason}); check the cable and the "
                                     f"port name (ls /dev/ttyACM* /dev/ttyUSB*), or try --simulate") from None
         try:
