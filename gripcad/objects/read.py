@@ -20,6 +20,9 @@ from gripcad.units import MM_PER
 
 _TEXT_FORMATS = ("obj", "off")
 
+_3MF_UNIT_MM = {"micron": 1e-3, "millimeter": 1.0, "centimeter": 10.0, "inch": 25.4, "foot": 304.8, "meter": 1000.0}
+"""The units the 3MF core spec allows, in mm."""
+
 
 @dataclass(frozen=True)
 class RawMesh:
@@ -138,7 +141,22 @@ def read_mesh(path: str | os.PathLike, units: str = "mm") -> RawMesh:
                             f"fix the export (no safe repair exists)")
         warnings.append(f"dropped {int((~finite).sum())} unreferenced NaN/inf vertices")
 
-    vertices = vertices * MM_PER[units]
+    factor = MM_PER[units]
+    if suffix == "3mf":  # 3MF carries its unit (default millimeter): it is a fact of the file, not a guess
+        declared = str(getattr(loaded, "units", None) or "millimeter").lower()
+        file_factor = _3MF_UNIT_MM.get(declared)
+        if file_factor is None:
+            raise DataError(f"{path} declares an unknown 3MF unit {declared!r}")
+        if units == "mm" and file_factor != 1.0:
+            warnings.append(f"the 3MF file declares its unit as {declared}: converted to mm")
+            factor = file_factor
+        if not SIZE_LIMITS.min_mm <= float(np.ptp(vertices[finite] * factor, axis=0).max()) <= SIZE_LIMITS.max_mm:
+            raise DataError(f"{path} is {float(np.ptp(vertices[finite], axis=0).max()):.4g} {declared} across by its "
+                            f"own 3MF unit, implausible for a graspable object: fix the unit in the file")
+        elif file_factor != factor:
+            raise DataError(f"{path} declares its unit as {declared} but --object-units is {units}: drop the option "
+                            f"(the 3MF unit is used) or fix the file")
+    vertices = vertices * factor
     mesh = trimesh.Trimesh(vertices, faces, process=False)
     mesh.remove_unreferenced_vertices()
     n_before = len(mesh.vertices)
@@ -158,7 +176,7 @@ def read_mesh(path: str | os.PathLike, units: str = "mm") -> RawMesh:
     extent = float(np.ptp(mesh.vertices, axis=0).max())
     if not SIZE_LIMITS.min_mm <= extent <= SIZE_LIMITS.max_mm:
         in_mm = "" if units == "mm" else f" ({extent:.4g} mm)"
-        raise DataError(f"{path} is {extent / MM_PER[units]:.4g} {units}{in_mm} across, implausible "
+        raise DataError(f"{path} is {extent / factor:.4g} {units}{in_mm} across, implausible "
                         f"for a graspable object in {units}: {_suggest_unit(extent, units)}")
     return RawMesh(np.asarray(mesh.vertices, dtype=np.float64), np.asarray(mesh.faces, dtype=np.int64),
                    n_file_v, n_file_f, units, tuple(warnings))

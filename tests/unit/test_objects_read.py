@@ -141,3 +141,31 @@ def test_declared_unit_converts(tmp_path):
     obj = load_object(p, units="cm", scale=1.0)
     assert obj.extents_mm == pytest.approx((40.0, 30.0, 20.0), abs=1e-9)
     assert obj.volume_mm3 == pytest.approx(24000.0, rel=1e-12)
+
+
+def _threemf_with_unit(src, dst, unit):
+    import zipfile
+
+    with zipfile.ZipFile(src) as z, zipfile.ZipFile(dst, "w") as out:
+        for n in z.namelist():
+            data = z.read(n)
+            if n.endswith(".model"):
+                data = data.replace(b'unit="millimeter"', f'unit="{unit}"'.encode())
+            out.writestr(n, data)
+
+
+def test_3mf_declared_unit_is_used(tmp_path):
+    mm = tmp_path / "box.3mf"
+    trimesh.creation.box(extents=(4.0, 3.0, 2.0)).export(mm)
+    inch = tmp_path / "box_in.3mf"
+    _threemf_with_unit(mm, inch, "inch")
+    obj = load_object(inch, scale=1.0)
+    assert obj.extents_mm == pytest.approx((101.6, 76.2, 50.8), abs=1e-9)
+    assert "the 3MF file declares its unit as inch: converted to mm" in obj.warnings
+    assert load_object(inch, units="in", scale=1.0).warnings == ()
+    with pytest.raises(DataError, match=r"declares its unit as inch but --object-units is cm"):
+        load_object(inch, units="cm")
+    micron = tmp_path / "box_um.3mf"
+    _threemf_with_unit(mm, micron, "micron")
+    with pytest.raises(DataError, match=r"is 4 micron across by its own 3MF unit, implausible"):
+        load_object(micron)
