@@ -1,4 +1,4 @@
-"""Export defaults in one documented place: print tessellation, bed, material, filament.
+"""Export defaults in one documented place: bed, material, filament, mesh-check tolerances.
 
 Every number that decides what a printed part looks like or what the BOM says lives here, with the reason
 for its value. Change them through :class:`ExportConfig` (frozen), never by editing call sites.
@@ -13,12 +13,7 @@ from dataclasses import dataclass, field
 class ExportConfig:
     """Tunable export settings. Lengths mm, angles rad, densities g/cm^3."""
 
-    #: Print tessellation: linear deflection [mm]. 0.01 mm is ~1/20 of a 0.2 mm layer, far below what a
-    #: slicer resolves, while the optimiser meshes use ~0.1 mm (REFERENCE section 7).
-    print_tol_mm: float = field(default=0.01, metadata={"unit": "mm", "bounds": (1e-4, 1.0)})
-    #: Print tessellation: angular deflection [rad]. 0.1 rad gives round pins a ~0.06 % chord error on volume;
-    #: the optimiser uses 0.5 rad (REFERENCE section 7: 18k vs 1.2k triangles per link).
-    print_ang_rad: float = field(default=0.1, metadata={"unit": "rad", "bounds": (0.01, 1.0)})
+    # Print tessellation tolerances live with the other fidelities in gripcad.cad.TESSELLATION["print"].
     #: Bed size [mm] (x, y). 250 x 210 is a Prusa MK3/MK4 bed, the smallest common "full size" bed.
     bed_mm: tuple[float, float] = field(default=(250.0, 210.0), metadata={"unit": "mm"})
     #: Gap between parts on the bed [mm]: 5 mm keeps brims (3-4 mm) from merging.

@@ -1,0 +1,287 @@
+"""``export_design(template, params, out_dir)``: the one entry point that turns a design into printer, CAD,
+robot and reviewer files (``gripcad export`` and ``gripcad design`` both call it).
+
+Layout of ``out_dir``::
+
+    print/<part>_x<qty>.stl   binary STL per printed part, mm, largest flat face at z = 0, centred
+    print/plate.3mf           every printed copy on one bed, mm, named objects
+    step/<part>.step          each part in its own frame; step/assembly.step at the open pose
+    bom.md, bom.csv, bom.json
+    robot/...                 URDF (+ Baxter fragment) and MJCF with their meshes (when the kinematics allow)
+    export.json               what was written and every check's outcome
+    report.html, report.json  the reviewer's report
+
+Everything is first written into a staging folder beside ``out_dir`` and moved in only when every check
+passed, so a failed export leaves no partial files.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from gripcad import atomic
+from gripcad.errors import UserError
+from gripcad.export.config import DEFAULT, ExportConfig
+
+
+class ExportError(UserError):
+    """The design cannot be exported (does not build, or an exported file fails its own validation)."""
+
+
+@dataclass(frozen=True)
+class ExportResult:
+    """What :func:`export_design` wrote (paths relative to ``out_dir``) and what the checks found."""
+
+    out_dir: Path
+    files: tuple[str, ...]
+    stl: dict  # part -> MeshCheck facts (dict)
+    plate: dict  # 3MF check summary
+    feasible_at_print: bool | None  # None when the feasibility engine is unavailable
+    feasibility: dict | None  # FeasibilityReport.as_dict() at print fidelity
+    bom: dict
+    warnings: tuple[str, ...] = ()
+    timings_s: dict = field(default_factory=dict)
+
+    def as_dict(self) -> dict:
+        return {"out_dir": str(self.out_dir), "files": list(self.files), "stl": self.stl, "plate": self.plate,
+                "feasible_at_print": self.feasible_at_print, "feasibility": self.feasibility, "bom": self.bom,
+                "warnings": list(self.warnings), "timings_s": self.timings_s}
+
+
+def _apply(T: np.ndarray, v: np.ndarray) -> np.ndarray:
+    return v @ T[:3, :3].T + T[:3, 3]
+
+
+def _mirror_x(v: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Mirror image (x -> -x), winding flipped so the normals stay outward."""
+    return v * np.array([-1.0, 1.0, 1.0]), f[:, ::-1].copy()
+
+
+def export_design(template, params, out_dir, *, config: ExportConfig = DEFAULT, run_dir=None,
+                  robot: bool = True, step: bool = True, report: bool = True, check_feasibility: bool = True,
+                  log=None) -> ExportResult:
+    """Export ``params`` of ``template`` (a loaded template module) into ``out_dir``.
+
+    Raises :class:`ExportError` (one line) when the design does not build at print fidelity or an exported
+    file fails validation. A design that builds but fails a feasibility check at print fidelity is still
+    exported, with ``feasible_at_print`` False and a warning (the reviewer's report shows the checks).
+    """
+    from gripcad import cad
+    from gripcad.export import bom as bom_mod
+    from gripcad.export import placement, stl, threemf
+
+    log = log or (lambda msg: None)
+    out_dir = Path(out_dir)
+    timings: dict[str, float] = {}
+    t0 = time.perf_counter()
+
+    def lap(name):
+        nonlocal t0
+        t1 = time.perf_counter()
+        timings[name] = round(t1 - t0, 4)
+        t0 = t1
+
+    log("building at print fidelity")
+    build = template.build(params, fidelity="print")
+    if not build.ok:
+        raise ExportError(f"the design does not build ({build.reason.value}: {build.message}); "
+                          "check it with 'gripcad check' first")
+    meshes = cad.mesh_parts(build, "print")
+    lap("build_and_tessellate")
+    kin = template.kinematics(params)
+    warnings: list[str] = []
+
+    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.partial-", dir=out_dir.parent))
+    try:
+        files: list[str] = []
+
+        def rel(p: Path) -> str:
+            files.append(str(p.relative_to(stage)))
+            return files[-1]
+
+        # ---- STL per printed part, validated from the file itself
+        stl_checks: dict[str, dict] = {}
+        plate_objs: list[threemf.PlateObject] = []
+        sizes, owners = [], []
+        for spec in build.parts:
+            if not spec.printed:
+                continue
+            m = meshes[spec.name]
+            T, face = placement.print_orientation(m.vertices, m.faces, config)
+            if face is None:
+                warnings.append(f"{spec.name}: no flat face of at least {config.min_flat_area_mm2:g} mm^2; "
+                                "exported on its lowest point (needs supports)")
+            v = _apply(T, m.vertices)
+            path = stage / "print" / f"{spec.name}_x{int(spec.quantity)}.stl"
+            stl.write_stl(path, v, m.faces, header=f"gripcad {getattr(template, 'NAME', '')} {spec.name}, mm")
+            chk = stl.check_stl_file(path, config)
+            if not chk.ok:
+                raise ExportError(f"exported {path.name} is not printable: {'; '.join(chk.problems())}")
+            stl_checks[spec.name] = {"file": rel(path), "triangles": chk.n_triangles,
+                                     "volume_mm3": round(chk.volume_mm3, 4), "watertight": chk.watertight,
+                                     "consistent_winding": chk.consistent_winding, "outward": chk.outward,
+                                     "degenerate": chk.n_degenerate,
+                                     "flat_face_mm2": None if face is None else round(face.area_mm2, 3),
+                                     "extents_mm": np.round(v.max(0) - v.min(0), 4).tolist()}
+            # mirrored copies (a template may flag a part "mirrored": half its copies are mirror images)
+            n_mirror = int(spec.quantity) // 2 if getattr(spec, "mirrored", False) else 0
+            variants = [(spec.name, v, m.faces, int(spec.quantity) - n_mirror)]
+            if n_mirror:
+                mv, mf = _mirror_x(v, m.faces)
+                variants.append((f"{spec.name}_mirrored", mv, mf, n_mirror))
+            for name, vv, ff, count in variants:
+                lo, hi = vv.min(0), vv.max(0)
+                vv = vv - [(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, lo[2]]
+                plate_objs.append(threemf.PlateObject(name, vv, ff, np.zeros((count, 3))))
+                for _ in range(count):
+                    sizes.append((hi - lo)[:2])
+                    owners.append((len(plate_objs) - 1, name))
+        lap("stl")
+
+        # ---- 3MF plate
+        lay = placement.layout(np.array(sizes), config, names=[n for _, n in owners])
+        if placement.overlaps(lay):  # the packer guarantees this; a failure here is a bug, not user error
+            raise RuntimeError("bed layout produced overlapping parts")
+        per_obj: dict[int, list] = {}
+        for (k, _), c in zip(owners, lay.centres_mm, strict=True):
+            per_obj.setdefault(k, []).append([c[0], c[1], 0.0])
+        plate_objs = [threemf.PlateObject(o.name, o.vertices, o.faces, np.array(per_obj[k]))
+                      for k, o in enumerate(plate_objs)]
+        plate_path = stage / "print" / "plate.3mf"
+        threemf.write_3mf(plate_path, plate_objs, title=f"gripcad {getattr(template, 'NAME', '')} plate")
+        pc = threemf.check_3mf(plate_path)
+        if not pc.ok:
+            raise ExportError(f"exported plate.3mf is invalid: {pc.errors[0]}")
+        plate = {"file": rel(plate_path), "objects": list(pc.object_names), "items": pc.n_items,
+                 "unit": pc.unit, "bed_mm": list(config.bed_mm)}
+        lap("3mf")
+
+        # ---- STEP
+        if step:
+            from gripcad.export import step as step_mod
+
+            for name, shape in sorted(build.solids.items()):
+                p = stage / "step" / f"{name}.step"
+                step_mod.write_part_step(p, shape)
+                rel(p)
+            if kin.ok:
+                poses = kin.assembly_poses(np.array([0.0]))
+                placements = [(i.name, i.part, poses[i.name][0]) for i in kin.instances
+                              if i.name in poses and i.part in build.solids]
+                p = stage / "step" / "assembly.step"
+                step_mod.write_assembly_step(p, build.solids, placements)
+                rel(p)
+            else:
+                warnings.append(f"no assembly STEP: kinematics failed ({kin.message})")
+            lap("step")
+
+        # ---- BOM
+        extents = {n: (m.vertices.max(0) - m.vertices.min(0)).tolist() for n, m in meshes.items()}
+        bom = bom_mod.build_bom(build.parts, {n: m.volume_mm3 for n, m in meshes.items()}, params,
+                                extents_mm=extents, n_pins=len(getattr(kin, "joints", ())), config=config)
+        atomic.write_text(stage / "bom.md", bom_mod.bom_markdown(bom))
+        atomic.write_text(stage / "bom.csv", bom_mod.bom_csv(bom))
+        atomic.write_json(stage / "bom.json", bom.as_dict())
+        for n in ("bom.md", "bom.csv", "bom.json"):
+            rel(stage / n)
+        lap("bom")
+
+        # ---- feasibility of the print solids
+        feas = feas_dict = feasible = None
+        if check_feasibility:
+            feas, feasible, feas_dict, msg = _print_feasibility(template, params, build, meshes)
+            if msg:
+                warnings.append(msg)
+            lap("feasibility")
+
+        # ---- robot descriptions
+        if robot:
+            robot_files, robot_warn = _robot(template, params, kin, build, meshes, stage / "robot", config)
+            files += [str(p.relative_to(stage)) for p in robot_files]
+            warnings += robot_warn
+            lap("robot")
+
+        # ---- report
+        if report:
+            from gripcad.report import design_report as dr
+
+            jaw = None
+            if kin.ok:
+                q = np.linspace(0.0, kin.q_limits_rad[1], 60)
+                jaw = (q, np.asarray(kin.jaw_gap_mm(q), float))
+            data = dr.collect(run_dir, template=template, params=params, feasibility=feas, bom=bom.as_dict(),
+                              jaw_gap=jaw, design_pictures=_design_pictures(template, params, kin, meshes))
+            dr.write_report(data, stage)
+            rel(stage / "report.html")
+            rel(stage / "report.json")
+            lap("report")
+
+        result = ExportResult(out_dir, tuple(files) + ("export.json",), stl_checks, plate, feasible, feas_dict,
+                              bom.as_dict(), tuple(warnings), timings)
+        atomic.write_json(stage / "export.json", result.as_dict())
+        _move_into(stage, out_dir)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+    return result
+
+
+def _move_into(stage: Path, out_dir: Path) -> None:
+    """Move every staged file into ``out_dir`` (same filesystem: each move is an atomic rename)."""
+    for src in sorted(p for p in stage.rglob("*") if p.is_file()):
+        dst = out_dir / src.relative_to(stage)
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        os.replace(src, dst)
+
+
+def _print_feasibility(template, params, build, meshes):
+    """Re-run every feasibility check on the print-fidelity solids. -> (report, feasible, dict, warning)."""
+    try:
+        from gripcad.feasibility import evaluate_full
+    except ImportError:
+        return None, None, None, "feasibility engine not available: print solids not re-checked"
+    ev = evaluate_full(template, params, full=True, fidelity="print", build=build, meshes=meshes)
+    rep = ev.report
+    failed = [c.name for c in rep.checks if not c.passed and not c.skipped]
+    msg = "" if rep.feasible else f"print solids FAIL feasibility: {', '.join(failed) or rep.reason.value}"
+    return rep, bool(rep.feasible), rep.as_dict(), msg
+
+
+def _robot(template, params, kin, build, meshes, robot_dir: Path, config):
+    """URDF (+ Baxter fragment) and MJCF; returns (paths, warnings)."""
+    if not kin.ok:
+        return [], [f"no URDF/MJCF: kinematics failed ({kin.message})"]
+    from gripcad.export import robot_model
+
+    return robot_model.write_all(template, params, kin, build, meshes, robot_dir, config)
+
+
+def _design_pictures(template, params, kin, meshes):
+    """Rendered pictures of the design and the baseline at the open pose (report.design_pictures)."""
+    from gripcad.report.design_report import Picture, meshes_png
+
+    def assembled(k, ms):
+        if not k.ok:
+            return []
+        poses = k.assembly_poses(np.array([0.0]))
+        return [(_apply(poses[i.name][0], ms[i.part].vertices), ms[i.part].faces)
+                for i in k.instances if i.name in poses and i.part in ms]
+
+    pics = [Picture("This design (open)", meshes_png(assembled(kin, meshes), "design"))]
+    base = getattr(template, "PRESETS", {}).get("baseline")
+    if base is not None:
+        from gripcad import cad
+
+        b = template.build(base, fidelity="optimiser")
+        if b.ok:
+            pics.append(Picture("Baseline (open)", meshes_png(assembled(template.kinematics(base),
+                                                                        cad.mesh_parts(b, "optimiser")),
+                                                              "baseline")))
+    return tuple(pics)

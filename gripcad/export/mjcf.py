@@ -1,0 +1,156 @@
+"""MJCF (MuJoCo) model of the gripper with each finger's 5-bar loop closed the way MuJoCo Menagerie's
+robotiq_2f85 closes it: a body tree plus an equality ``connect`` at the dropped pin, one actuator driving a
+tendon that couples both drivers, and a preloaded spring.
+
+The spring is modelled as what it does on the real mechanism: a fixed tendon ``curl = q_driver - q_spring``
+(per finger) with a stiffness whose rest length lies beyond the tendon's lower limit 0. The spring therefore
+presses the linkage against the curl stop at 0 (preload), which makes the spring link turn with the driver
+(parallel mode). When the proximal link is blocked the driver keeps turning, the tendon stretches up to the
+template's curl limit (the printed stop) and the fingertip curls (encompassing mode).
+
+Lengths m, angles rad, masses kg (meshes are mm, scaled 0.001 at the asset boundary).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from gripcad.export.linkage_tree import LinkageTree
+
+_MM = 1e-3
+#: Spring preload angle [rad]: the spring's rest position lies this far beyond the curl stop.
+SPRING_PRELOAD_RAD = 0.3
+#: Spring stiffness [N*m/rad]: preload torque 0.3 * 0.15 = 0.045 N*m, several times the fingers' gravity torque
+#: (~20 g at ~50 mm = 0.01 N*m), so the linkage stays parallel in free space in any orientation.
+SPRING_STIFFNESS_NM_RAD = 0.15
+#: Joint armature [kg*m^2] and damping [N*m*s/rad]: gram-scale links have ~1e-6 kg*m^2 inertia; a rotor-like
+#: armature keeps the stiff loop constraints stable at the 2 ms step.
+ARMATURE = 2e-5
+DAMPING = 2e-3
+#: Constraint softness of the loop closures, the stops and the driver coupling: time constant 4 ms (two steps)
+#: and high impedance, so the stops hold the spring preload to within ~1 mrad instead of MuJoCo's default 20 ms.
+STIFF_SOLREF = "0.004 1"
+STIFF_SOLIMP = "0.95 0.99 0.001"
+#: Position servo on the drive tendon: gain [N*m/rad] and damping [N*m*s/rad].
+KP_NM_RAD = 8.0
+KV_NMS_RAD = 0.2
+
+
+def quat(R: np.ndarray) -> np.ndarray:
+    """Unit quaternion (w, x, y, z) of a rotation matrix (3, 3)."""
+    t = np.trace(R)
+    if t > 0:
+        s = 2.0 * np.sqrt(t + 1.0)
+        q = [0.25 * s, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s]
+    else:
+        i = int(np.argmax(np.diag(R)))
+        j, k = (i + 1) % 3, (i + 2) % 3
+        s = 2.0 * np.sqrt(1.0 + R[i, i] - R[j, j] - R[k, k])
+        q = [0.0, 0.0, 0.0, 0.0]
+        q[0] = (R[k, j] - R[j, k]) / s
+        q[1 + i] = 0.25 * s
+        q[1 + j] = (R[j, i] + R[i, j]) / s
+        q[1 + k] = (R[k, i] + R[i, k]) / s
+    q = np.asarray(q)
+    return q / np.linalg.norm(q) * (1 if q[0] >= 0 else -1)
+
+
+def _v(x) -> str:
+    return " ".join(f"{float(a):.9g}" for a in np.ravel(x))
+
+
+def mjcf_xml(tree: LinkageTree, mass: dict, mesh_files: dict[str, str], pad_boxes: dict, *, name: str,
+             force_limit_nm: float) -> bytes:
+    """The MJCF document.
+
+    ``mass``: link -> MassProps; ``mesh_files``: part -> path relative to the MJCF file; ``pad_boxes``:
+    instance -> (centre (3,) mm, half extents (3,) mm, inner-face normal (3,)) in its link frame, for the
+    pads' collision boxes and ``<finger>_pad_face`` sites.
+    """
+    from lxml import etree
+
+    root = etree.Element("mujoco", model=name)
+    root.append(etree.Comment(
+        " gripcad export. Each finger is a 5-bar loop base-driver-coupler-follower-spring_link, built as a tree "
+        "with the coupler-follower pin closed by an equality connect. One position actuator drives the tendon "
+        "'drive' = mean of both driver joints; an equality keeps the drivers equal. Per finger, tendon "
+        "'<finger>_curl' = driver - spring_link carries the preloaded spring and the curl stop. "))
+    etree.SubElement(root, "compiler", angle="radian", autolimits="true")
+    etree.SubElement(root, "option", timestep="0.002", integrator="implicitfast", cone="elliptic", impratio="10")
+    default = etree.SubElement(root, "default")
+    etree.SubElement(default, "joint", armature=_v(ARMATURE), damping=_v(DAMPING), solreflimit=STIFF_SOLREF,
+                     solimplimit=STIFF_SOLIMP)
+    etree.SubElement(default, "tendon", solreflimit=STIFF_SOLREF, solimplimit=STIFF_SOLIMP)
+    vis = etree.SubElement(default, "default", **{"class": "visual"})
+    etree.SubElement(vis, "geom", type="mesh", contype="0", conaffinity="0", group="2", density="0")
+    col = etree.SubElement(default, "default", **{"class": "pad"})
+    etree.SubElement(col, "geom", type="box", group="3", friction="1.0 0.05 0.001", density="0",
+                     solref="0.004 1", priority="1")
+    asset = etree.SubElement(root, "asset")
+    for part, rel in sorted(mesh_files.items()):
+        etree.SubElement(asset, "mesh", name=part, file=rel, scale="0.001 0.001 0.001")
+    world = etree.SubElement(root, "worldbody")
+    children: dict[str, list] = {}
+    for j in tree.joints:
+        children.setdefault(j.parent, []).append(j)
+
+    def add_body(parent_el, link_name, joint):
+        lk = tree.link(link_name)
+        attrs = {"name": link_name}
+        if joint is not None:
+            attrs.update(pos=_v(joint.origin[:3, 3] * _MM), quat=_v(quat(joint.origin[:3, :3])))
+        body = etree.SubElement(parent_el, "body", **attrs)
+        mp = mass[link_name]
+        Ii = mp.inertia_kg_m2
+        etree.SubElement(body, "inertial", pos=_v(mp.com_m), mass=_v(mp.mass_kg),
+                         fullinertia=_v([Ii[0, 0], Ii[1, 1], Ii[2, 2], Ii[0, 1], Ii[0, 2], Ii[1, 2]]))
+        if joint is not None and joint.kind == "revolute":
+            ja = {"name": joint.name, "type": "hinge", "axis": _v(joint.axis)}
+            if joint.actuated:
+                ja["range"] = _v([joint.lower, joint.upper])
+            body.append(etree.Comment(f" parallel mode: {joint.name} = {joint.multiplier:.4g} * q_driver "))
+            etree.SubElement(body, "joint", **ja)
+        for inst, part, T in lk.instances:
+            if part in mesh_files:
+                etree.SubElement(body, "geom", name=inst.replace(".", "_"), mesh=part, pos=_v(T[:3, 3] * _MM),
+                                 quat=_v(quat(T[:3, :3])), **{"class": "visual"})
+            if inst in pad_boxes:
+                c, h, n = pad_boxes[inst]
+                etree.SubElement(body, "geom", name=f"{inst.replace('.', '_')}_collision", pos=_v(c * _MM),
+                                 size=_v(h * _MM), **{"class": "pad"})
+                face = c + n * np.abs(h).dot(np.abs(n))
+                etree.SubElement(body, "site", name=f"{lk.finger}_pad_face", pos=_v(face * _MM), size="0.001")
+        for cj in children.get(link_name, []):
+            add_body(body, cj.child, cj)
+
+    add_body(world, tree.root, None)
+    eq = etree.SubElement(root, "equality")
+    for c in tree.closures:
+        eq.append(etree.Comment(f" closes the {c.name.split('_')[0]} finger's 5-bar at the dropped pin "))
+        etree.SubElement(eq, "connect", name=c.name, body1=c.link_a, body2=c.link_b, anchor=_v(c.anchor_a * _MM),
+                         solref=STIFF_SOLREF, solimp=STIFF_SOLIMP)
+    drivers = tree.actuated()
+    for d in drivers[1:]:
+        etree.SubElement(eq, "joint", joint1=drivers[0].name, joint2=d.name, polycoef="0 1 0 0 0",
+                         solref=STIFF_SOLREF, solimp=STIFF_SOLIMP)
+    tendon = etree.SubElement(root, "tendon")
+    drive = etree.SubElement(tendon, "fixed", name="drive")
+    for d in drivers:
+        etree.SubElement(drive, "joint", joint=d.name, coef=_v(1.0 / len(drivers)))
+    for d in drivers:
+        finger = tree.link(d.child).finger
+        spring = next((j for j in tree.joints if j.parent == tree.root and not j.actuated and j.kind == "revolute"
+                       and tree.link(j.child).finger == finger), None)
+        if spring is None:
+            continue
+        tendon.append(etree.Comment(
+            f" {finger} torsion spring: curl = driver - spring_link, stop at 0 (parallel) and at the curl limit "
+            f"{tree.curl_limit_rad:.3g} rad; rest length {-SPRING_PRELOAD_RAD} rad gives the preload "))
+        t = etree.SubElement(tendon, "fixed", name=f"{finger}_curl", range=_v([0.0, tree.curl_limit_rad]),
+                             stiffness=_v(SPRING_STIFFNESS_NM_RAD), springlength=_v(-SPRING_PRELOAD_RAD))
+        etree.SubElement(t, "joint", joint=d.name, coef="1")
+        etree.SubElement(t, "joint", joint=spring.name, coef="-1")
+    act = etree.SubElement(root, "actuator")
+    etree.SubElement(act, "position", name="fingers", tendon="drive", kp=_v(KP_NM_RAD), kv=_v(KV_NMS_RAD),
+                     ctrlrange=_v(tree.q_limits_rad), forcerange=_v([-force_limit_nm, force_limit_nm]))
+    return etree.tostring(root, pretty_print=True, xml_declaration=False, encoding="utf-8")

@@ -1,0 +1,87 @@
+"""Write the robot descriptions of a design: URDF, Baxter fragments (left and right) and MJCF, with the
+part meshes they reference (robot/meshes/<part>.stl, mm, each in its own part frame)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from gripcad import atomic
+from gripcad.export.config import DEFAULT, ExportConfig
+
+
+def pad_boxes(tree, meshes, pad_part: str = "pad") -> dict:
+    """instance -> (centre (3,), half extents (3,), inner-face normal (3,)) in its link frame [mm].
+
+    The inner face is the box face whose normal, in the gripper frame at q = 0, points most towards the
+    gripper's mid-plane x = 0 (towards the other finger).
+    """
+    out = {}
+    for lk in tree.links:
+        for inst, part, T in lk.instances:
+            if part != pad_part or part not in meshes:
+                continue
+            v = meshes[part].vertices @ T[:3, :3].T + T[:3, 3]
+            lo, hi = v.min(0), v.max(0)
+            c, h = (lo + hi) / 2, (hi - lo) / 2
+            centre_world = lk.frame[:3, :3] @ c + lk.frame[:3, 3]
+            toward = np.array([-np.sign(centre_world[0]), 0.0, 0.0])
+            axes = np.vstack([np.eye(3), -np.eye(3)])
+            k = int(np.argmax((axes @ lk.frame[:3, :3].T) @ toward))
+            out[inst] = (c, h, axes[k])
+    return out
+
+
+def write_all(template, params, kin, build, meshes, robot_dir: Path, config: ExportConfig = DEFAULT):
+    """-> (written paths, warnings)."""
+    from gripcad.export import baxter, mjcf, urdf
+    from gripcad.export.linkage_tree import build_tree
+    from gripcad.export.massprops import link_mass_properties
+    from gripcad.export.stl import write_stl
+
+    robot_dir = Path(robot_dir)
+    written: list[Path] = []
+    warnings: list[str] = []
+    tree = build_tree(kin)
+    bad = [j.name for j in tree.joints if j.fit_residual_rad > 1e-3]
+    if bad:
+        warnings.append(f"URDF mimic joints are linear fits; worst residual > 1 mrad on {', '.join(bad)}")
+    parts = {p.name: p for p in build.parts}
+    mesh_files = {}
+    for part, m in sorted(meshes.items()):
+        p = robot_dir / "meshes" / f"{part}.stl"
+        write_stl(p, m.vertices, m.faces, header=f"gripcad {part}, mm, part frame")
+        written.append(p)
+        mesh_files[part] = f"meshes/{part}.stl"
+    mass = {lk.name: link_mass_properties(lk.instances, meshes, parts, config) for lk in tree.links}
+    tname = getattr(template, "NAME", "gripper")
+    stall = float(getattr(params, "servo_stall_torque_nmm", 922.0)) * 1e-3  # N*m at the servo
+    ratio = float(np.mean(kin.servo_from_driver_rad(np.array([1.0]))))  # servo turns per driver turn
+    eff = float(getattr(params, "drive_efficiency", 1.0))
+    effort = stall * ratio * eff  # N*m at the driver
+    speed = (np.pi / 3) / 0.17 / ratio  # MG996R 0.17 s/60 deg, at the driver
+    p = robot_dir / f"{tname}.urdf"
+    atomic.write_bytes(p, urdf.urdf_xml(tree, mass, mesh_files, name=f"gripcad_{tname}", effort_nm=effort,
+                                        velocity_rad_s=speed))
+    written.append(p)
+    # Baxter fragments: the whole gripper's mass in the gripper frame, static parts as visuals
+    poses = kin.assembly_poses(np.array([0.0]))
+    all_inst = [(i.name, i.part, poses[i.name][0]) for i in kin.instances if i.name in poses]
+    total = link_mass_properties(all_inst, meshes, parts, config)
+    static = [(n, T, mesh_files[part]) for n, part, T in all_inst
+              if next(i for i in kin.instances if i.name == n).finger is None and part in mesh_files]
+    zs = [(meshes[part].vertices @ T[:3, :3].T + T[:3, 3])[:, 2].min() for _, part, T in all_inst
+          if part in meshes and next(i for i in kin.instances if i.name == _).finger is None]
+    mount_z = float(min(zs)) if zs else 0.0
+    tcp_z = float(np.asarray(kin.pad_height_mm(np.array([0.0]))).ravel()[0])
+    for side in ("left", "right"):
+        p = robot_dir / f"baxter_{side}_fragment.urdf"
+        atomic.write_bytes(p, baxter.fragment_xml(side, mount_z, tcp_z, total, static,
+                                                  name=f"gripcad_{tname}_{side}"))
+        written.append(p)
+    p = robot_dir / f"{tname}.xml"
+    atomic.write_bytes(p, mjcf.mjcf_xml(tree, mass, mesh_files, pad_boxes(tree, meshes), name=f"gripcad_{tname}",
+                                        force_limit_nm=effort))
+    written.append(p)
+    return written, warnings
