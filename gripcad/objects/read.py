@@ -147,15 +147,16 @@ def read_mesh(path: str | os.PathLike, units: str = "mm") -> RawMesh:
         file_factor = _3MF_UNIT_MM.get(declared)
         if file_factor is None:
             raise DataError(f"{path} declares an unknown 3MF unit {declared!r}")
-        if units == "mm" and file_factor != 1.0:
-            warnings.append(f"the 3MF file declares its unit as {declared}: converted to mm")
-            factor = file_factor
-        if not SIZE_LIMITS.min_mm <= float(np.ptp(vertices[finite] * factor, axis=0).max()) <= SIZE_LIMITS.max_mm:
-            raise DataError(f"{path} is {float(np.ptp(vertices[finite], axis=0).max()):.4g} {declared} across by its "
-                            f"own 3MF unit, implausible for a graspable object: fix the unit in the file")
-        elif file_factor != factor:
+        if units != "mm" and file_factor != factor:
             raise DataError(f"{path} declares its unit as {declared} but --object-units is {units}: drop the option "
                             f"(the 3MF unit is used) or fix the file")
+        if file_factor != 1.0:
+            warnings.append(f"the 3MF file declares its unit as {declared}: converted to mm")
+        factor = file_factor
+        size = float(np.ptp(vertices[finite], axis=0).max())
+        if not SIZE_LIMITS.min_mm <= size * factor <= SIZE_LIMITS.max_mm:
+            raise DataError(f"{path} is {size:.4g} {declared} across by its own 3MF unit, implausible for a "
+                            f"graspable object: fix the unit in the file")
     vertices = vertices * factor
     mesh = trimesh.Trimesh(vertices, faces, process=False)
     mesh.remove_unreferenced_vertices()

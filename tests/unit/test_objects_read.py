@@ -162,7 +162,7 @@ def test_3mf_declared_unit_is_used(tmp_path):
     obj = load_object(inch, scale=1.0)
     assert obj.extents_mm == pytest.approx((101.6, 76.2, 50.8), abs=1e-9)
     assert "the 3MF file declares its unit as inch: converted to mm" in obj.warnings
-    assert load_object(inch, units="in", scale=1.0).warnings == ()
+    assert load_object(inch, units="in", scale=1.0).extents_mm == pytest.approx((101.6, 76.2, 50.8), abs=1e-9)
     with pytest.raises(DataError, match=r"declares its unit as inch but --object-units is cm"):
         load_object(inch, units="cm")
     micron = tmp_path / "box_um.3mf"
