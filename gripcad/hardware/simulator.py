@@ -258,9 +258,15 @@ class PtyServer:
     """
 
     def __init__(self, device: SimulatedServo, *, boot_delay_s: float = 0.05):
-        import fcntl
-        import pty
-        import termios
+        try:
+            import fcntl
+            import pty
+            import termios
+        except ImportError:
+            from gripcad.errors import HardwareError
+
+            raise HardwareError("the simulated gripper needs a POSIX pseudo-terminal (Linux or macOS); "
+                                "on Windows drive a real board with --port COMn") from None
 
         self.device = device
         self.boot_delay_s = float(boot_delay_s)

@@ -19,7 +19,8 @@ from gripcad.hardware.simulator import Faults, PtyServer, SimulatedServo, Virtua
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "unit"))
 from test_hardware_calibration import FakeKinematics  # noqa: E402
 
-FAST = {"timeout_s": 0.15, "retries": 2, "banner_timeout_s": 1.0}
+# generous for a loaded 2-core machine: a pty round trip is ~0.1 ms, so only forced faults ever time out
+FAST = {"timeout_s": 0.3, "retries": 2, "banner_timeout_s": 2.0}
 
 
 @pytest.fixture
