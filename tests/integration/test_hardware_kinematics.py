@@ -61,3 +61,24 @@ def test_cli_width_and_status_on_the_simulated_device(baseline, capsys):
     capsys.readouterr()
     assert main(["gripper", "--simulate", "width", "120"]) == 2
     assert "outside this design's range" in capsys.readouterr().err
+
+
+def test_cli_params_file_drives_the_printed_design_not_the_baseline(baseline, capsys, tmp_path):
+    import dataclasses
+
+    kin, wm = baseline
+    tpl = load_template("robotiq_like")
+    wide = C.WidthMap(tpl.kinematics(dataclasses.replace(tpl.PRESETS["baseline"], palm_width_mm=35.0)))
+    assert wide.open_gap_mm > 90.0 > wm.open_gap_mm
+    params = tmp_path / "printed.toml"
+    params.write_text("palm_width_mm = 35.0\n")
+    cal = C.PulseCalibration(1000, 2000)
+    assert main(["gripper", "--simulate", "--params", str(params), "--speed", "1020", "--json", "width", "90"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["move"]["position"] == int(C.position_for_width(90.0, wide, cal))
+    assert abs(doc["move"]["expected_width_mm"] - 90.0) < 0.5
+    assert main(["gripper", "--simulate", "width", "90"]) == 2  # the baseline cannot open that far
+    capsys.readouterr()
+    params.write_text("palm_width = 35.0\n")
+    assert main(["gripper", "--simulate", "--params", str(params), "ping"]) == 2
+    assert "palm_width_mm" in capsys.readouterr().err  # the params error names the closest key
