@@ -20,6 +20,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     where.add_argument("--port", help="serial port or pyserial URL (/dev/ttyACM0, COM3, rfc2217://host:port); "
                                       "loop:// = the simulated device")
     where.add_argument("--simulate", action="store_true", help="run against the simulated device")
+    p.add_argument("--sim-eeprom", metavar="FILE", help="with --simulate: keep the simulated board's EEPROM "
+                                                        "(its calibration) in FILE between runs")
     p.add_argument("--template", default="robotiq_like", help="template name or path (default: robotiq_like)")
     p.add_argument("--params", metavar="FILE", help="params TOML of the printed design (default: the baseline)")
     p.add_argument("--speed", type=int, default=None, help="ramp speed in positions/s (1..1020, default 255)")
@@ -69,9 +71,17 @@ def run(args) -> int:
         if args.simulate or port in SIMULATED_PORTS:
             from gripcad.hardware.simulator import PtyServer, SimulatedServo, WallClock
 
-            server = stack.enter_context(PtyServer(SimulatedServo(clock=WallClock())))
+            device = SimulatedServo(clock=WallClock(), eeprom=_read_sim_eeprom(args.sim_eeprom))
+            if args.sim_eeprom:
+                stack.callback(_write_sim_eeprom, args.sim_eeprom, device)
+            server = stack.enter_context(PtyServer(device))
             port = server.port
-            info("gripper: using the simulated device (its calibration lives only for this run)", quiet=args.json)
+            where = f"EEPROM in {args.sim_eeprom}" if args.sim_eeprom else "its calibration lives only for this run"
+            info(f"gripper: using the simulated device ({where})", quiet=args.json)
+        elif args.sim_eeprom:
+            from gripcad.errors import UserError
+
+            raise UserError("--sim-eeprom only applies to the simulated device (--simulate or --port loop://)")
         g = stack.enter_context(Gripper(port, params=params, template=args.template, **kwargs))
         wait = not args.no_wait
         out: dict = {"port": args.port or "simulated", "firmware": g.banner.version,
@@ -105,6 +115,29 @@ def run(args) -> int:
         if args.json:
             print_json(out)
     return 0
+
+
+def _read_sim_eeprom(path):
+    if not path:
+        return None
+    from pathlib import Path
+
+    from gripcad.errors import HardwareError
+    from gripcad.hardware.simulator import EEPROM_SIZE
+
+    p = Path(path)
+    if not p.exists():
+        return None  # a blank board
+    data = p.read_bytes()
+    if len(data) != EEPROM_SIZE:
+        raise HardwareError(f"{p} is not a simulated EEPROM image ({len(data)} bytes, expected {EEPROM_SIZE})")
+    return data
+
+
+def _write_sim_eeprom(path, device) -> None:
+    from gripcad.atomic import write_bytes
+
+    write_bytes(path, bytes(device.eeprom))
 
 
 def _status(g) -> dict:

@@ -29,3 +29,21 @@ def test_user_errors_are_one_line_exit_2(capsys, tmp_path):
     assert err[1].startswith("gripcad: error: calibration open_us=100") and "544..2400" in err[1]
     assert main(["gripper", "--simulate", "calibrate", "--open-us", "1000"]) == 2
     assert "both open_us and closed_us" in capsys.readouterr().err
+
+
+def test_sim_eeprom_keeps_the_calibration_between_runs(capsys, tmp_path):
+    image = tmp_path / "board.eeprom"
+    assert main(["gripper", "--simulate", "--sim-eeprom", str(image), "--json", "calibrate", "--open-us", "1100",
+                 "--closed-us", "1900"]) == 0
+    capsys.readouterr()
+    assert image.stat().st_size == 1024
+    assert main(["gripper", "--simulate", "--sim-eeprom", str(image), "--json", "ping"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["calibration"] == {"open_us": 1100, "closed_us": 1900, "source": "eeprom"}
+    assert main(["gripper", "--simulate", "--json", "ping"]) == 0  # without it: a blank board
+    assert json.loads(capsys.readouterr().out)["calibration"]["source"] == "default"
+    (tmp_path / "bad.eeprom").write_bytes(b"xx")
+    assert main(["gripper", "--simulate", "--sim-eeprom", str(tmp_path / "bad.eeprom"), "ping"]) == 2
+    assert "not a simulated EEPROM image" in capsys.readouterr().err
+    assert main(["gripper", "--port", str(tmp_path / "tty"), "--sim-eeprom", str(image), "ping"]) == 2
+    assert "only applies to the simulated device" in capsys.readouterr().err
