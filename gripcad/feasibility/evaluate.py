@@ -265,14 +265,18 @@ def evaluate_full(template, params, *, config: FeasibilityConfig | None = None, 
     return ev
 
 
-def rigidly_attached(poses: np.ndarray, tol: float = 1e-6) -> np.ndarray:
+def rigidly_attached(poses: np.ndarray, tol: float = 1e-6, n_states: int = 24) -> np.ndarray:
     """(I, I) bool: instances whose relative transform never changes over the sampled states (one rigid body,
-    e.g. a pad screwed to its follower, a pin riding in its carrier). poses : (I, m, 4, 4); NaN states ignored."""
-    ok = np.all(np.isfinite(poses), axis=(0, 2, 3))
-    P = poses[:, ok] if np.any(ok) else poses[:, :1]
-    R, t = P[..., :3, :3], P[..., :3, 3]
-    rel_R = np.einsum("imba,jmbc->ijmac", R, R)  # Ri^T Rj
-    rel_t = np.einsum("imba,ijmb->ijma", R, t[None, :] - t[:, None])  # Ri^T (tj - ti)
+    e.g. a pad screwed to its follower, a pin riding in its carrier). poses : (I, m, 4, 4); NaN states are
+    ignored; ``n_states`` states spread evenly over the sweep are compared (a moving joint shows at any two)."""
+    ok = np.flatnonzero(np.all(np.isfinite(poses), axis=(0, 2, 3)))
+    if ok.size == 0:
+        ok = np.array([0])
+    P = poses[:, ok[np.unique(np.linspace(0, ok.size - 1, min(n_states, ok.size)).astype(np.int64))]]
+    R, t = P[..., :3, :3], P[..., :3, 3]  # (I, s, 3, 3), (I, s, 3)
+    RT = np.swapaxes(R, -1, -2)
+    rel_R = RT[:, None] @ R[None, :]  # (I, I, s, 3, 3)
+    rel_t = (RT[:, None] @ (t[None, :] - t[:, None])[..., None])[..., 0]  # (I, I, s, 3)
     dev = np.abs(rel_R - rel_R[:, :, :1]).max(axis=(2, 3, 4)) + np.abs(rel_t - rel_t[:, :, :1]).max(axis=(2, 3))
     return dev < tol * (1.0 + np.abs(t).max())
 

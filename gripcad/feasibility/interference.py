@@ -90,10 +90,10 @@ def world_aabbs(corners: np.ndarray, poses: np.ndarray) -> tuple[np.ndarray, np.
 def _box_gap(corners_a, corners_b, Ta, Tb):
     """Per-axis gap (P, m, 3) between a's local box and b's box corners mapped into a's frame, and whether
     those corners lie inside a's box (P, m). corners_* : (P, 8, 3); T* : (P, m, 4, 4)."""
-    Ra, ta = Ta[..., :3, :3], Ta[..., :3, 3]
-    rel_R = np.einsum("pmba,pmbc->pmac", Ra, Tb[..., :3, :3])  # Ra^T Rb
-    rel_t = np.einsum("pmba,pmb->pma", Ra, Tb[..., :3, 3] - ta)  # Ra^T (tb - ta)
-    cb = np.einsum("pmac,pkc->pmka", rel_R, corners_b) + rel_t[:, :, None, :]  # (P, m, 8, 3)
+    RaT = np.swapaxes(Ta[..., :3, :3], -1, -2)
+    rel_R = RaT @ Tb[..., :3, :3]  # (P, m, 3, 3) Ra^T Rb
+    rel_t = (RaT @ (Tb[..., :3, 3] - Ta[..., :3, 3])[..., None])[..., 0]  # (P, m, 3) Ra^T (tb - ta)
+    cb = corners_b[:, None] @ np.swapaxes(rel_R, -1, -2) + rel_t[:, :, None, :]  # (P, m, 8, 3)
     lo_b, hi_b = cb.min(axis=2), cb.max(axis=2)
     lo_a, hi_a = corners_a.min(axis=1)[:, None, :], corners_a.max(axis=1)[:, None, :]
     gap = np.maximum(lo_a - hi_b, lo_b - hi_a)
@@ -185,14 +185,25 @@ class InterferenceEngine:
         ia = np.array([p.a for p in pairs])
         ib = np.array([p.b for p in pairs])
         margin = np.where(np.array([p.clearance for p in pairs]), clearance_mm, 0.0)[:, None, None]
-        # broad phase in each part's OWN frame (tight local boxes, frame-invariant): b's box corners mapped into
-        # a's frame against a's box, and the other way round; a gap > margin on any axis proves separation.
-        g_ab, in_ab, rel_step = _box_gap(self.corners[ia], self.corners[ib], poses[ia], poses[ib])
-        g_ba, in_ba, _ = _box_gap(self.corners[ib], self.corners[ia], poses[ib], poses[ia])
-        near = np.all(g_ab <= margin, axis=2) & np.all(g_ba <= margin, axis=2)  # (P, m); NaN -> False
-        if motion_tol_mm is not None and near.shape[1] > 1:
-            near &= thin_by_relative_motion(rel_step, motion_tol_mm)
-        contain = in_ab | in_ba  # one box inside the other: fcl may miss a mesh inside a mesh (fcl #78)
+        # broad phase 1: bounding spheres (rotation-free, frame-invariant); pairs never within reach drop out
+        ctr_local = 0.5 * (self.corners.min(axis=1) + self.corners.max(axis=1))  # (I, 3)
+        rad = 0.5 * np.linalg.norm(np.ptp(self.corners, axis=1), axis=1)  # (I,)
+        ctr = (poses[..., :3, :3] @ ctr_local[:, None, :, None])[..., 0] + poses[..., :3, 3]  # (I, m, 3)
+        sph = np.linalg.norm(ctr[ia] - ctr[ib], axis=-1) - rad[ia, None] - rad[ib, None] <= margin[:, :, 0]
+        active = np.flatnonzero(np.any(sph, axis=1))
+        near = np.zeros(sph.shape, dtype=bool)
+        contain = np.zeros(sph.shape, dtype=bool)
+        if active.size:
+            # broad phase 2 in each part's OWN frame (tight local boxes, frame-invariant): b's box corners mapped
+            # into a's frame against a's box, and the other way round; a gap > margin on an axis proves separation
+            A, B, mg = ia[active], ib[active], margin[active]
+            g_ab, in_ab, rel_step = _box_gap(self.corners[A], self.corners[B], poses[A], poses[B])
+            g_ba, in_ba, _ = _box_gap(self.corners[B], self.corners[A], poses[B], poses[A])
+            nr = np.all(g_ab <= mg, axis=2) & np.all(g_ba <= mg, axis=2)  # NaN -> False
+            if motion_tol_mm is not None and nr.shape[1] > 1:
+                nr &= thin_by_relative_motion(rel_step, motion_tol_mm)
+            near[active] = nr
+            contain[active] = in_ab | in_ba  # one box inside the other: fcl may miss a mesh in a mesh (fcl #78)
         req, n_fcl, n_man = fcl.CollisionRequest(), 0, 0
         for p in range(P):
             ks = np.flatnonzero(near[p])

@@ -1,0 +1,95 @@
+"""``gripcad check``: every feasibility check of one design, a reviewer's report, exit 3 when any fails.
+
+Writes ``constraints.json`` and ``constraints.html`` into ``--out`` (atomically, only after every check has run),
+prints a one-screen summary (or, with ``--json``, the constraints.json document) on stdout.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from gripcad.cli._common import add_json_flag, info, print_json
+from gripcad.errors import UserError
+
+EXIT_FAILED = 3
+
+
+class CheckError(UserError):
+    """Bad arguments to ``gripcad check``."""
+
+
+def add_parser(subparsers):
+    p = subparsers.add_parser(
+        "check", help="run every feasibility check on a design and write the reviewer's constraint report",
+        description="Interference over the whole motion, jaw gap, printability and actuation on the true part "
+                    "meshes. Exit 0 when all checks pass, 3 when any fails, 2 for bad input.")
+    p.add_argument("--template", default="robotiq_like", help="template name or folder (default robotiq_like)")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--preset", default=None, help="a preset of the template (default baseline)")
+    g.add_argument("--params", default=None, metavar="FILE", help="a params TOML file (on top of the baseline)")
+    p.add_argument("--out", default="gripcad-check", metavar="DIR",
+                   help="folder for constraints.json and constraints.html (default ./gripcad-check)")
+    p.add_argument("--fidelity", default="optimiser", help="tessellation fidelity: optimiser (default) or print")
+    p.add_argument("--no-html", action="store_true", help="write constraints.json only (no pictures)")
+    add_json_flag(p)
+    return p
+
+
+def _load(args):
+    from gripcad import params as P
+    from gripcad.templates import load_template
+
+    tpl = load_template(args.template)
+    if args.params is not None:
+        params = P.load_toml(tpl.Params, args.params, tpl.PRESETS["baseline"], aliases=getattr(tpl, "ALIASES", {}))
+        label = args.params
+    else:
+        name = args.preset or "baseline"
+        if name not in tpl.PRESETS:
+            raise CheckError(f"unknown preset '{name}' of template {tpl.NAME} (known: {', '.join(tpl.PRESETS)})")
+        params = tpl.PRESETS[name]
+        label = f"preset {name}"
+    return tpl, params, label
+
+
+def summary(rep, label: str) -> str:
+    """One screen: a line per check, the verdict last."""
+    lines = [f"gripcad check: {label}"]
+    for c in rep.checks:
+        state = "SKIP" if c.skipped else ("pass" if c.passed else "FAIL")
+        lines.append(f"  {state:4s} {c.name:18s} {c.value:10.3f} {c.unit:5s} (limit {c.limit:g})  {c.detail}"[:150])
+    n_fail = len(rep.failed)
+    lines.append("feasible: all checks pass" if rep.feasible else
+                 f"INFEASIBLE: {n_fail} check(s) fail, first: {rep.reason.value}; penalty {rep.penalty:.3f}")
+    return "\n".join(lines)
+
+
+def run(args) -> int:
+    from gripcad.cad import TESSELLATION
+
+    if args.fidelity not in TESSELLATION:
+        raise CheckError(f"--fidelity must be one of {', '.join(sorted(TESSELLATION))}, got '{args.fidelity}'")
+    tpl, params, label = _load(args)
+    from gripcad.feasibility import evaluate_full
+    from gripcad.report import constraints as report
+
+    info(f"checking {tpl.NAME} ({label}) at {args.fidelity} fidelity ...", quiet=args.json)
+    ev = evaluate_full(tpl, params, full=True, fidelity=args.fidelity)
+    if args.no_html:
+        from pathlib import Path
+
+        from gripcad import atomic
+
+        doc = report.report_dict(ev, template_name=tpl.NAME, params=params)
+        paths = [Path(args.out) / "constraints.json"]
+        atomic.write_json(paths[0], doc)
+    else:
+        paths = list(report.write_report(args.out, ev, template_name=tpl.NAME, params=params))
+        doc = None
+    if args.json:
+        print_json(doc if doc is not None else report.report_dict(ev, template_name=tpl.NAME, params=params))
+    else:
+        print(summary(ev.report, f"{tpl.NAME}, {label}"))
+        sys.stdout.flush()
+    info("wrote " + ", ".join(str(p) for p in paths), quiet=args.json)
+    return 0 if ev.report.feasible else EXIT_FAILED
