@@ -226,11 +226,24 @@ def export_design(template, params, out_dir, *, config: ExportConfig = DEFAULT, 
 
         result = ExportResult(out_dir, tuple(files) + ("export.json",), stl_checks, plate, feasible, feas_dict,
                               bom.as_dict(), tuple(warnings), timings)
-        atomic.write_json(stage / "export.json", result.as_dict())
+        atomic.write_json(stage / "export.json", _finite(result.as_dict()))
         _move_into(stage, out_dir)
     finally:
         shutil.rmtree(stage, ignore_errors=True)
     return result
+
+
+def _finite(obj):
+    """JSON-safe copy: non-finite floats (e.g. a check without a measured value) become None."""
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(v) for v in obj]
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if np.isfinite(obj) else None
+    if isinstance(obj, np.integer):
+        return int(obj)
+    return obj
 
 
 def _move_into(stage: Path, out_dir: Path) -> None:
@@ -258,7 +271,7 @@ def _robot(template, params, kin, build, meshes, robot_dir: Path, config):
     """URDF (+ Baxter fragment) and MJCF; returns (paths, warnings)."""
     if not kin.ok:
         return [], [f"no URDF/MJCF: kinematics failed ({kin.message})"]
-    from gripcad.export import robot_model
+    from gripcad.export import robot as robot_model
 
     return robot_model.write_all(template, params, kin, build, meshes, robot_dir, config)
 

@@ -1,0 +1,86 @@
+"""``gripcad export RUN_DIR | --params FILE``: print files (STL, 3MF), STEP, BOM, URDF/Baxter/MJCF and the
+reviewer's report of one design. Heavy modules are imported inside :func:`run`."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from gripcad.cli._common import add_json_flag, info, print_json
+from gripcad.errors import UserError
+
+
+class ExportArgsError(UserError):
+    """Bad ``gripcad export`` arguments."""
+
+
+def add_parser(subparsers):
+    p = subparsers.add_parser(
+        "export", help="write slicer-ready parts, STEP, BOM, URDF/MJCF and the design report",
+        description="Export one design: a run folder of 'gripcad design' (its best_params.toml and template), "
+                    "or a params TOML file on top of the template's baseline.")
+    p.add_argument("run_dir", nargs="?", default=None, metavar="RUN_DIR", help="a 'gripcad design' run folder")
+    p.add_argument("--params", default=None, metavar="FILE", help="a params TOML file (instead of RUN_DIR)")
+    p.add_argument("--template", default=None,
+                   help="template name or folder (default: the run's template, else robotiq_like)")
+    p.add_argument("--out", default=None, metavar="DIR", help="output folder (default RUN_DIR/export, or ./export)")
+    p.add_argument("--bed-mm", nargs=2, type=float, default=None, metavar=("X", "Y"),
+                   help="printer bed size in mm for the 3MF plate (default 250 210)")
+    p.add_argument("--no-step", action="store_true", help="skip the STEP files")
+    p.add_argument("--no-robot", action="store_true", help="skip URDF, Baxter fragments and MJCF")
+    p.add_argument("--no-report", action="store_true", help="skip report.html/report.json")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    add_json_flag(p)
+    return p
+
+
+def _resolve(args):
+    """(template name, params file, run_dir or None, out dir) with one-line errors."""
+    if (args.run_dir is None) == (args.params is None):
+        raise ExportArgsError("give either a RUN_DIR or --params FILE (not both, not neither)")
+    run_dir = None
+    template = args.template
+    if args.run_dir is not None:
+        run_dir = Path(args.run_dir)
+        if not run_dir.is_dir():
+            raise ExportArgsError(f"run folder {run_dir} does not exist")
+        params_file = run_dir / "best_params.toml"
+        if not params_file.is_file():
+            raise ExportArgsError(f"{run_dir} has no best_params.toml; is it a finished 'gripcad design' run?")
+        if template is None and (run_dir / "run.json").is_file():
+            try:
+                template = json.loads((run_dir / "run.json").read_text(encoding="utf-8"))["options"]["template"]
+            except (ValueError, KeyError, TypeError):
+                template = None
+        out = Path(args.out) if args.out else run_dir / "export"
+    else:
+        params_file = Path(args.params)
+        out = Path(args.out) if args.out else Path("export")
+    return template or "robotiq_like", params_file, run_dir, out
+
+
+def run(args) -> int:
+    from gripcad import params as P
+    from gripcad.export.config import ExportConfig
+    from gripcad.export.export import export_design
+    from gripcad.templates import load_template
+
+    template_name, params_file, run_dir, out = _resolve(args)
+    if args.bed_mm is not None and min(args.bed_mm) <= 0:
+        raise ExportArgsError("--bed-mm values must be positive")
+    tpl = load_template(template_name)
+    params = P.load_toml(tpl.Params, params_file, tpl.PRESETS["baseline"], aliases=getattr(tpl, "ALIASES", {}))
+    config = ExportConfig(bed_mm=tuple(args.bed_mm)) if args.bed_mm else ExportConfig()
+    quiet = args.quiet or args.json
+    result = export_design(tpl, params, out, config=config, run_dir=run_dir, robot=not args.no_robot,
+                           step=not args.no_step, report=not args.no_report, log=lambda m: info(m, quiet=quiet))
+    for w in result.warnings:
+        info(f"warning: {w}", quiet=args.quiet)
+    if args.json:
+        from gripcad.export.export import _finite
+
+        print_json(_finite(result.as_dict()))
+    else:
+        info(f"{len(result.files)} files in {out}", quiet=quiet)
+        print(str(out))
+    return 0

@@ -1,0 +1,173 @@
+"""``gripcad export`` end to end on the robotiq_like baseline: every print file validated from the file
+itself, the 3MF plate by schema and by a second reader, STEP read back, BOM, print-fidelity feasibility,
+report, and no partial output on failure."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+
+from gripcad.cli import main
+
+PARAMS = "proximal_length_mm = 57.3\ndistal_length_mm = 42.0\n"
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    d = tmp_path_factory.mktemp("export")
+    (d / "p.toml").write_text(PARAMS)
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        rc = main(["export", "--params", str(d / "p.toml"), "--out", str(d / "out"), "--json"])
+    assert rc == 0
+    doc = json.loads(buf.getvalue())  # --json: stdout is exactly one JSON document
+    return d / "out", doc
+
+
+@pytest.fixture(scope="module")
+def design():
+    from gripcad import cad
+    from gripcad.templates import load_template
+
+    tpl = load_template("robotiq_like")
+    p = tpl.PRESETS["baseline"]
+    b = tpl.build(p, fidelity="print")
+    return tpl, p, b, cad.mesh_parts(b, "print"), tpl.kinematics(p)
+
+
+def test_one_valid_stl_per_printed_part(exported, design):
+    from gripcad.export.stl import check_stl_file, read_stl
+
+    out, doc = exported
+    _, _, build, meshes, _ = design
+    printed = [s for s in build.parts if s.printed]
+    names = sorted(p.name for p in (out / "print").glob("*.stl"))
+    assert names == sorted(f"{s.name}_x{s.quantity}.stl" for s in printed)
+    for s in printed:
+        path = out / "print" / f"{s.name}_x{s.quantity}.stl"
+        chk = check_stl_file(path)
+        assert chk.ok, (s.name, chk.problems())
+        assert chk.volume_mm3 == pytest.approx(meshes[s.name].volume_mm3, rel=1e-5)  # same solid, moved rigidly
+        v, _, _ = read_stl(path)
+        lo, hi = v.min(0), v.max(0)
+        assert lo[2] == pytest.approx(0.0, abs=1e-4)  # on the bed
+        assert np.allclose((lo[:2] + hi[:2]) / 2, 0.0, atol=1e-4)  # centred
+        assert doc["stl"][s.name]["flat_face_mm2"] >= 20.0
+        # lies on its largest supporting flat face: the triangles at z = 0 add up to that face's area
+        m = trimesh.load(path, file_type="stl")
+        down = (m.face_normals[:, 2] < -1 + 1e-6) & (m.triangles[:, :, 2].max(1) < 1e-4)
+        assert m.area_faces[down].sum() == pytest.approx(doc["stl"][s.name]["flat_face_mm2"], rel=1e-4)
+
+
+def test_plate_3mf_schema_readback_and_layout(exported, design):
+    from gripcad.export.threemf import check_3mf
+
+    out, doc = exported
+    _, _, build, meshes, _ = design
+    printed = [s for s in build.parts if s.printed]
+    chk = check_3mf(out / "print" / "plate.3mf")
+    assert chk.ok, chk.errors
+    assert chk.unit == "millimeter"
+    assert chk.n_items == sum(s.quantity for s in printed)
+    assert set(chk.object_names) == {s.name for s in printed}
+    scene = trimesh.load(out / "print" / "plate.3mf", file_type="3mf")
+    parts = scene.dump()
+    assert len(parts) == chk.n_items
+    assert sum(m.volume for m in parts) == pytest.approx(
+        sum(s.quantity * meshes[s.name].volume_mm3 for s in printed), rel=1e-5)
+    b = np.array([m.bounds for m in parts])  # (k, 2, 3)
+    assert np.allclose(b[:, 0, 2], 0.0, atol=1e-4)
+    assert (b[:, 0, :2] >= -1e-6).all() and (b[:, 1, :2] <= np.array([250.0, 210.0]) + 1e-6).all()
+    lo, hi = b[:, 0, :2], b[:, 1, :2]
+    sep = (lo[:, None] >= hi[None] - 1e-6) | (hi[:, None] <= lo[None] + 1e-6)
+    clash = ~sep.any(axis=2)
+    np.fill_diagonal(clash, False)
+    assert not clash.any()  # no two parts' footprints overlap
+
+
+def test_step_parts_and_assembly_read_back(exported, design):
+    import cadquery as cq
+
+    out, _ = exported
+    _, _, build, _, kin = design
+    for name, shape in build.solids.items():
+        got = cq.importers.importStep(str(out / "step" / f"{name}.step"))
+        assert sum(s.Volume() for s in got.solids().vals()) == pytest.approx(shape.Volume(), rel=1e-6)
+    assy = cq.importers.importStep(str(out / "step" / "assembly.step"))
+    solids = assy.solids().vals()
+    insts = [i for i in kin.instances if i.part in build.solids]
+    assert len(solids) == sum(len(build.solids[i.part].Solids()) for i in insts)
+    assert sum(s.Volume() for s in solids) == pytest.approx(sum(build.solids[i.part].Volume() for i in insts),
+                                                            rel=1e-6)
+
+
+def test_bom_and_print_feasibility_and_report(exported, design):
+    out, doc = exported
+    _, p, build, meshes, _ = design
+    bom = json.loads((out / "bom.json").read_text())
+    items = {ln["item"]: ln for ln in bom["lines"]}
+    for s in build.parts:
+        assert items[s.name]["quantity"] == s.quantity
+    printed = [s for s in build.parts if s.printed]
+    assert bom["printed_mass_g"] == pytest.approx(
+        sum(s.quantity * meshes[s.name].volume_mm3 for s in printed) * 1.24e-3, rel=1e-3)
+    assert "MG996R" in items["servo"]["spec"]
+    assert items["Baxter adapter bolts"]["quantity"] == p.adapter_bolt_count
+    assert "dia 3.00" in items["link_pin"]["spec"]  # pin size measured from the solid = pin_diameter_mm
+    assert (out / "bom.md").read_text().count("\n| ") == len(bom["lines"]) + 1
+    # feasibility re-checked on the print solids: every check ran (full=True) and the result is reported
+    feas = doc["feasibility"]
+    assert {c["name"] for c in feas["checks"]} >= {"solid_validity", "bed_fit", "self_intersection", "jaw_closure"}
+    assert doc["feasible_at_print"] == feas["feasible"]
+    if not feas["feasible"]:
+        assert any("FAIL feasibility" in w for w in doc["warnings"])
+    rep = json.loads((out / "report.json").read_text())
+    assert {"params", "constraints", "bom", "table1"} <= set(rep["tables"])
+    caps = [f["caption"] for f in rep["figures"]]
+    assert "This design (open)" in caps and "Baseline (open)" in caps
+    assert any("Jaw gap" in c for c in caps)
+    assert set(doc["files"]) == {str(p.relative_to(out)) for p in out.rglob("*") if p.is_file()}
+
+
+def test_bed_too_small_is_one_line_error_and_no_output(tmp_path, capsys):
+    (tmp_path / "p.toml").write_text(PARAMS)
+    rc = main(["export", "--params", str(tmp_path / "p.toml"), "--out", str(tmp_path / "out"), "--bed-mm", "60",
+               "60", "--no-step", "--no-robot", "--no-report", "--quiet"])
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert "does not fit on the 60 x 60 mm bed" in err and err.strip().count("\n") == 0
+    assert not (tmp_path / "out").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["p.toml"]  # no staging folder left behind
+
+
+def test_argument_errors_are_one_line(tmp_path, capsys):
+    assert main(["export"]) == 2
+    assert main(["export", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[0].startswith("gripcad: error: give either") and "best_params.toml" in err[1]
+
+
+def test_run_dir_export_uses_best_params(tmp_path, capsys):
+    from gripcad.templates import load_template
+
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "best_params.toml").write_text("palm_width_mm = 27.0\n" + PARAMS)
+    (run / "run.json").write_text(json.dumps({"options": {"template": "robotiq_like"}, "seed": 7,
+                                              "command": ["gripcad", "design"]}))
+    rc = main(["export", str(run), "--no-step", "--no-robot"])
+    assert rc == 0
+    out = Path(capsys.readouterr().out.strip())
+    assert out == run / "export"
+    rep = json.loads((out / "report.json").read_text())
+    rows = {r[0]: r for r in rep["tables"]["params"]["rows"]}
+    base = load_template("robotiq_like").PRESETS["baseline"]
+    assert rows["palm_width_mm"][1] == 27.0 and rows["palm_width_mm"][2] == base.palm_width_mm
+    repro = {r[0]: r[1] for r in rep["tables"]["reproducibility"]["rows"]}
+    assert repro["seed"] == 7 and repro["command"] == "gripcad design"
