@@ -36,8 +36,9 @@ def closing_angle(q: np.ndarray, gap: np.ndarray) -> float:
 
 
 def gap_before_collision(q_samples: np.ndarray, gap_samples: np.ndarray, first_collision: int) -> float:
-    """Smallest jaw gap (mm) over the sampled parallel states strictly before the first collision of a pair
-    other than the pads (``first_collision`` = its sample index, -1 for none). NaN gaps are ignored."""
-    g = gap_samples if first_collision < 0 else gap_samples[:first_collision]
+    """Smallest jaw gap (mm) over the sampled parallel states up to the first collision of a pair other than
+    the pads (``first_collision`` = its sample index, -1 for none; that state included, so a design colliding
+    when fully open reports its open gap, a finite violation). NaN gaps are ignored."""
+    g = gap_samples if first_collision < 0 else gap_samples[: first_collision + 1]
     g = g[np.isfinite(g)]
     return float(g.min()) if g.size else float("inf")

@@ -1,0 +1,117 @@
+"""Feasibility on the real robotiq_like template (CAD kernel, fcl, manifold3d): the baseline passes every check
+and hand-made bad designs each fail the right check with a positive measured violation."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from gripcad.errors import FailureReason
+from gripcad.feasibility import FeasibilityConfig, evaluate_full
+
+
+@pytest.fixture(scope="module")
+def tpl():
+    from gripcad.templates import load_template
+
+    return load_template("robotiq_like")
+
+
+@pytest.fixture(scope="module")
+def baseline(tpl):
+    p = tpl.PRESETS["baseline"]
+    from gripcad.cad import mesh_parts
+
+    build = tpl.build(p)
+    assert build.ok, build.message
+    meshes = mesh_parts(build)
+    return p, build, meshes, evaluate_full(tpl, p, full=True, build=build, meshes=meshes)
+
+
+def _with(tpl, **kw):
+    return dataclasses.replace(tpl.PRESETS["baseline"], **kw)
+
+
+def _fails(rep, name, reason):
+    c = rep.check(name)
+    assert not c.passed and not c.skipped, (name, c)
+    assert c.violation > 0 and c.reason is reason
+    assert not rep.feasible and 0 < rep.penalty < 1e6
+    return c
+
+
+def test_baseline_passes_every_check(baseline):
+    rep = baseline[3].report
+    assert rep.feasible, rep.message
+    assert rep.penalty == 0.0 and rep.reason is FailureReason.NONE
+    assert len(rep.checks) == 12 and not any(c.skipped for c in rep.checks)
+    assert rep.check("jaw_stroke").value >= 85.0
+    assert rep.check("jaw_closure").value <= 1.0
+    assert rep.check("self_intersection").value <= 0.5
+    assert rep.n_poses["parallel"] >= 50 and rep.n_poses["encompassing"] >= 50
+    # the jaw-gap curve is part of the result and closes from >= 85 mm to ~0
+    c = rep.jaw_curve
+    assert c.gap_mm[0] >= 85.0 and np.nanmin(c.gap_mm) <= 1.0
+
+
+def test_tiny_palm_long_fingers_pass_through_each_other(tpl):
+    p = _with(tpl, palm_width_mm=1.0, proximal_left_mm=100.0, proximal_right_mm=100.0, distal_left_mm=100.0,
+              distal_right_mm=100.0)
+    rep = evaluate_full(tpl, p, full=True).report
+    c = _fails(rep, "self_intersection", FailureReason.SELF_INTERSECTION)
+    assert c.value > 10.0  # mm^3 of material passing through material
+    assert any(f.a.split(".")[0] != f.b.split(".")[0] and f.volume_mm3 > 0.5 for f in rep.interferences)
+
+
+def test_pads_that_can_never_meet(tpl):
+    rep = evaluate_full(tpl, _with(tpl, palm_width_mm=80.0, proximal_left_mm=30.0, proximal_right_mm=30.0),
+                        full=True).report
+    c = _fails(rep, "jaw_closure", FailureReason.JAWS_CANNOT_CLOSE)
+    assert c.value > 10.0  # the pads stay tens of mm apart
+
+
+def test_thin_walls_are_measured_on_the_mesh(tpl):
+    # bosses/walls designed to 0.5 mm: the rays find walls thinner than the 1.2 mm limit
+    rep = evaluate_full(tpl, _with(tpl, min_wall_mm=0.5), full=True).report
+    c = _fails(rep, "min_wall", FailureReason.WALL_TOO_THIN)
+    assert c.value < 1.0
+    # the thinnest link the template allows (1.5 mm) is measured as 1.5 mm, against a 2 mm limit
+    rep2 = evaluate_full(tpl, _with(tpl, link_thickness_mm=1.5), config=FeasibilityConfig(min_wall_mm=2.0)).report
+    c2 = _fails(rep2, "min_wall", FailureReason.WALL_TOO_THIN)
+    assert c2.value == pytest.approx(1.5, abs=0.05)
+    assert rep2.check("self_intersection").skipped  # cheap failure first: the motion checks were skipped
+
+
+def test_parts_larger_than_the_bed(tpl, baseline):
+    p, build, meshes, _ = baseline
+    rep = evaluate_full(tpl, p, config=FeasibilityConfig(bed_mm=(80.0, 80.0, 80.0)), build=build,
+                        meshes=meshes).report
+    c = _fails(rep, "bed_fit", FailureReason.BED_FIT)
+    assert c.value == pytest.approx(rep.parts[[r.name for r in rep.parts].index("base")].footprint_mm[0] - 80.0,
+                                    abs=1e-6)
+
+
+def test_checks_invariant_under_rigid_transform_of_the_assembly(tpl, baseline):
+    p, build, meshes, ev = baseline
+    rng = np.random.default_rng(5)
+    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    q[:, 0] *= np.sign(np.linalg.det(q))
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = q, rng.uniform(-500.0, 500.0, 3)
+    moved = evaluate_full(tpl, p, full=True, world=T, build=build, meshes=meshes).report
+    for a, b in zip(ev.report.checks, moved.checks, strict=True):
+        assert a.passed == b.passed, a.name
+        assert b.value == pytest.approx(a.value, rel=1e-4, abs=1e-3), a.name
+
+
+def test_penalty_grows_with_the_interference(tpl):
+    pens, vols = [], []
+    for palm in (12.0, 6.0, 1.0):
+        p = _with(tpl, palm_width_mm=palm, proximal_left_mm=100.0, proximal_right_mm=100.0)
+        rep = evaluate_full(tpl, p, full=True).report
+        pens.append(rep.check("self_intersection").penalty)
+        vols.append(rep.check("self_intersection").value)
+    assert all(np.diff(vols) > 0), vols
+    assert all(np.diff(pens) > 0), pens
