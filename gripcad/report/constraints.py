@@ -260,9 +260,21 @@ def write_report(out_dir, ev, *, template_name: str = "", params=None, config=No
     page = render_html(doc, pictures(ev), jaw_gap_png(ev.report, cfg.closing_gap_mm, cfg.required_stroke_mm))
     out = Path(out_dir)
     pj, ph = out / "constraints.json", out / "constraints.html"
-    atomic.write_text(pj, text_json)
-    atomic.write_text(ph, page)
+    # both temp files are complete before either is renamed into place: the pair lands together or not at all
+    with atomic.atomic_path(pj) as tj, atomic.atomic_path(ph) as th:
+        _write_tmp(tj, text_json)
+        _write_tmp(th, page)
     return pj, ph
+
+
+def _write_tmp(path: Path, text: str) -> None:
+    """Write and fsync one temp file (renamed by gripcad.atomic.atomic_path on success)."""
+    import os
+
+    with open(path, "wb") as fh:
+        fh.write(text.encode("utf-8"))
+        fh.flush()
+        os.fsync(fh.fileno())
 
 
 def write_html(path, report_or_evaluation, *, template_name: str = "", params=None, config=None) -> Path:

@@ -1,0 +1,98 @@
+"""``gripcad check`` in-process: exit codes 0 / 3 / 2, the report files, --json on stdout only, escaping, and
+atomic writes (a failure mid-write leaves no report and no temp file)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from gripcad.cli import main
+
+
+def test_baseline_check_passes_and_writes_both_files(tmp_path, capsys):
+    out = tmp_path / "rep"
+    assert main(["check", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "feasible: all checks pass" in text and len(text.splitlines()) <= 20
+    doc = json.loads((out / "constraints.json").read_text())
+    assert doc["feasible"] is True and doc["template"] == "robotiq_like"
+    assert len(doc["mesh_sha256"]) == 64 and doc["params"]["palm_width_mm"] == pytest.approx(25.4)
+    assert doc["gripcad_version"]
+    names = {c["name"] for c in doc["checks"]}
+    assert {"self_intersection", "jaw_closure", "min_wall", "bed_fit", "grip_force", "payload"} <= names
+    assert all(c["unit"] and c["limit"] is not None for c in doc["checks"])
+    page = (out / "constraints.html").read_text()
+    assert page.startswith("<!DOCTYPE html>") and "ALL CHECKS PASS" in page
+    assert page.count("data:image/png;base64,") >= 4  # open, closed parallel, closed encompassing, jaw curve
+    assert "http://" not in page and "https://" not in page  # self-contained
+    assert sorted(p.name for p in out.iterdir()) == ["constraints.html", "constraints.json"]
+
+
+def test_failing_design_exits_3_and_json_is_the_only_stdout(tmp_path, capsys):
+    params = tmp_path / "bad.toml"
+    params.write_text("palm_width_mm = 80.0\nproximal_length_mm = 30.0\n")
+    out = tmp_path / "rep"
+    assert main(["check", "--params", str(params), "--out", str(out), "--json"]) == 3
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["feasible"] is False and doc["reason"] != "none"
+    bad = {c["name"] for c in doc["checks"] if not c["passed"]}
+    assert "jaw_closure" in bad
+    assert json.loads((out / "constraints.json").read_text())["checks"] == doc["checks"]
+    assert "INFEASIBLE" in (out / "constraints.html").read_text()
+
+
+def test_user_errors_exit_2_without_files(tmp_path, capsys):
+    out = tmp_path / "rep"
+    assert main(["check", "--preset", "no_such", "--out", str(out)]) == 2
+    assert "unknown preset" in capsys.readouterr().err
+    params = tmp_path / "typo.toml"
+    params.write_text("palm_widht_mm = 30.0\n")
+    assert main(["check", "--params", str(params), "--out", str(out)]) == 2
+    assert "did you mean 'palm_width_mm'" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_names_are_html_escaped():
+    from gripcad.report.constraints import render_html
+
+    evil = "<script>alert(1)</script>"
+    doc = {"feasible": False, "penalty": 1.0, "reason": "bed_fit", "template": evil, "gripcad_version": "x",
+           "mesh_sha256": "0" * 64, "n_poses": {}, "timings_s": {},
+           "checks": [{"name": evil, "passed": False, "skipped": False, "value": 1.0, "limit": 0.0, "unit": "mm",
+                       "margin": -1.0, "penalty": 2.0, "reason": "bed_fit", "detail": evil}],
+           "interferences": [{"a": evil, "b": "x", "mode": "parallel", "q_driver_rad": 0.1, "q_spring_rad": 0.1,
+                              "volume_mm3": 3.0, "clearance_mm": 0.0, "where_mm": [0.0, 0.0, 0.0]}],
+           "parts": []}
+    page = render_html(doc, [(evil, b"\x89PNG")], None)
+    assert "<script>" not in page and "&lt;script&gt;" in page
+
+
+def test_failure_mid_write_leaves_no_partial_report(tmp_path, monkeypatch, capsys):
+    from gripcad.report import constraints
+
+    out = tmp_path / "rep"
+    real = constraints._write_tmp
+    calls = []
+
+    def failing_second(path, text):
+        calls.append(path)
+        if len(calls) == 2:  # the JSON temp file is complete, the HTML one dies half-way through
+            path.write_text(text[: len(text) // 2])
+            raise OSError("disk full")
+        real(path, text)
+
+    monkeypatch.setattr(constraints, "_write_tmp", failing_second)
+    assert main(["check", "--out", str(out)]) == 1
+    assert "disk full" in capsys.readouterr().err
+    assert list(out.iterdir()) == []  # neither file, and no temp file left behind
+
+    # a failure while rendering (before any write) leaves nothing either
+    out2 = tmp_path / "rep2"
+
+    def boom(*a, **k):
+        raise RuntimeError("render failed")
+
+    monkeypatch.setattr(constraints, "pictures", boom)
+    assert main(["check", "--out", str(out2)]) == 1
+    assert not out2.exists() or list(out2.iterdir()) == []
