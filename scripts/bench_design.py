@@ -131,7 +131,7 @@ def bench_pipeline(quick: bool, egad_dir) -> dict:
         from gripcad.templates import load_template  # noqa: F401
     except ImportError as exc:
         return {"available": False, "missing": str(exc)}
-    grasps = 50 if quick else 200
+    grasps = 30 if quick else 200
     n_cand = 4 if quick else 12
     objs = tuple(load_object(n, egad_dir=egad_dir) for n in ("E1", "F1"))
     prob = DesignProblem(template_name="robotiq_like", mode="symmetric", objects=objs,
@@ -140,7 +140,12 @@ def bench_pipeline(quick: bool, egad_dir) -> dict:
     b = np.asarray(prob.bounds)
     xs = [prob.baseline_vector()] + [rng.uniform(b[:, 0], b[:, 1]) for _ in range(n_cand - 1)]
     xs = [quantise(x, prob.quanta, prob.bounds) for x in xs]
-    prob.evaluate(xs[0])  # warm-up: imports, numba JIT, object SDFs (one-off per worker)
+    # warm-up on a feasible candidate: imports, numba JIT of the closing kernels, object SDFs (one-off per worker)
+    t_warm = time.perf_counter()
+    for x in xs:
+        if prob.evaluate(x).feasible:
+            break
+    t_warm = time.perf_counter() - t_warm
     results, walls = [], []
     for x in xs:
         t0 = time.perf_counter()
@@ -159,7 +164,7 @@ def bench_pipeline(quick: bool, egad_dir) -> dict:
     return {"available": True, "grasps": grasps, "candidates": len(xs), "feasible": len(feas),
             "per_candidate_s": per, "wall_per_candidate_s": wall / len(xs), "evals_per_s_serial": len(xs) / wall,
             "per_candidate_500_grasps_s": per_500,
-            "baseline_objective": results[0].objective,
+            "baseline_objective": results[0].objective, "warmup_s": t_warm,
             "reasons": sorted({r.reason.value for r in results})}
 
 
@@ -186,7 +191,7 @@ def main(argv=None) -> int:
         per = pipe["per_candidate_s"]
         print(f"pipeline ({pipe['grasps']} grasps, E1+F1, {pipe['candidates']} candidates, "
               f"{pipe['feasible']} feasible): {pipe['wall_per_candidate_s']:.3f} s/candidate serial = "
-              + ", ".join(f"{k[:-2]} {v:.3f}" for k, v in per.items()))
+              + ", ".join(f"{k[:-2]} {v:.3f}" for k, v in per.items()) + f" (one-off warm-up {pipe['warmup_s']:.1f} s)")
         n_evals = PAPER_POP * (PAPER_GENERATIONS + 1)
         paper_s = n_evals * pipe["per_candidate_500_grasps_s"] / (a.workers * ex["pool_efficiency"])
         print(f"paper scale: {n_evals} evaluations x {pipe['per_candidate_500_grasps_s']:.3f} s / "

@@ -293,7 +293,7 @@ def _run_and_write(args, opts, problem, config, x0, executor, run_dir, resume, t
     files += rep_files
     parallel = outputs._parallel_jaw(problem.objects, problem.grasp)
     table = outputs.table_one(baseline, best, parallel, opts.metric)
-    atomic.write_json(run_dir / "evaluation.json", table)
+    atomic.write_json(run_dir / "evaluation.json", outputs.json_safe(table))
     lines = hist.read(run_dir / hist.FILENAME)
     outputs.write_convergence_plot(run_dir / "convergence.png", result.stats, lines, opts.metric)
     files += [run_dir / "evaluation.json", run_dir / "convergence.png", run_dir / hist.FILENAME]
@@ -315,7 +315,7 @@ def _run_and_write(args, opts, problem, config, x0, executor, run_dir, resume, t
         "winner_feasible_on_export": bool(report.feasible),
         "files": [p.name for p in files] + ["checkpoint.json", "run.json"],
     }
-    atomic.write_json(run_dir / "run.json", run_json)
+    atomic.write_json(run_dir / "run.json", outputs.json_safe(run_json))
     info(f"best objective {best.objective:.6g} ({best.reason.value}); winner feasible on re-check: "
          f"{report.feasible}; optimised >= baseline: {table['optimised_objective_at_least_baseline']}",
          quiet=args.quiet)

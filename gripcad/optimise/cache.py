@@ -7,6 +7,8 @@ each worker process also keeps its own (``worker_cache``) so a duplicate that re
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 
 from gripcad.optimise.candidate import CandidateResult
@@ -54,14 +56,19 @@ class CandidateCache:
         return self._store.values()
 
 
-_WORKER_CACHES: dict[int, CandidateCache] = {}
+_WORKER_CACHES: dict[str, CandidateCache] = {}
+#: Problems whose caches a worker keeps (a long-lived Dask worker may serve several runs).
+MAX_WORKER_PROBLEMS = 4
 
 
 def worker_cache(problem) -> CandidateCache:
-    """This process's cache for ``problem`` (keyed by object identity: one problem per worker)."""
-    c = _WORKER_CACHES.get(id(problem))
+    """This process's cache for ``problem``, keyed by its fingerprint (never by ``id()``, which is reused)."""
+    key = json.dumps(problem.fingerprint(), sort_keys=True)
+    c = _WORKER_CACHES.get(key)
     if c is None:
-        c = _WORKER_CACHES[id(problem)] = CandidateCache(problem.quanta)
+        while len(_WORKER_CACHES) >= MAX_WORKER_PROBLEMS:
+            _WORKER_CACHES.pop(next(iter(_WORKER_CACHES)))
+        c = _WORKER_CACHES[key] = CandidateCache(problem.quanta)
     return c
 
 

@@ -235,9 +235,15 @@ class DesignProblem:
         return evaluate_params(self.template, self.params_for(xq), self.objects, self.grasp, x=xq, names=self.names)
 
 
-def evaluate_params(tpl, params, objects, grasp: GraspSettings, *, x=(), names=()) -> CandidateResult:
+def evaluate_params(tpl, params, objects, grasp: GraspSettings, *, x=(), names=(),
+                    require_feasible: bool = True) -> CandidateResult:
     """The pipeline for one params object: kinematics, feasibility (cheap checks first; grasps skipped when
-    infeasible), CAD meshes, then Q per object (top-k mean, the paper's choice) -> :class:`CandidateResult`."""
+    infeasible), CAD meshes, then Q per object (top-k mean, the paper's choice) -> :class:`CandidateResult`.
+
+    ``require_feasible=False`` (reference grippers of Table I, e.g. Baxter's parallel jaw, which the adaptive
+    gripper's limits need not fit): grasps are scored whenever the design builds; ``feasible``/``reason`` still
+    report the checks and ``objective`` follows them.
+    """
     t0 = time.perf_counter()
     base = dict(x=tuple(x), names=tuple(names))
 
@@ -251,7 +257,7 @@ def evaluate_params(tpl, params, objects, grasp: GraspSettings, *, x=(), names=(
     report = ev.report
     build_s = sum(t for stage, t in report.timings_s if stage in _CAD_STAGES)
     checks_s = sum(t for stage, t in report.timings_s if stage not in _CAD_STAGES)
-    if not report.feasible:
+    if not report.feasible and (require_feasible or not ev.meshes):
         return fail(report.reason, float(report.penalty), report.message, checks_s=checks_s, build_s=build_s)
     kin, meshes = ev.kinematics, ev.meshes
     scores, tops, closing_s, metric_s = [], [], 0.0, 0.0
@@ -261,9 +267,14 @@ def evaluate_params(tpl, params, objects, grasp: GraspSettings, *, x=(), names=(
         tops.append((o.name, top))
         closing_s += cs
         metric_s += ms
-    value = obj_mod.feasible_objective([q for _, q in tops], grasp.metric)
-    return CandidateResult(**base, objective=value, feasible=True, penalty=0.0, reason=FailureReason.NONE,
-                           scores=tuple(scores), top_k=tuple(tops),
+    if report.feasible:
+        value, pen_v, reason, msg = obj_mod.feasible_objective([q for _, q in tops], grasp.metric), 0.0, \
+            FailureReason.NONE, ""
+    else:
+        pen_v = obj_mod.clip_penalty(report.penalty) or 1.0
+        value, reason, msg = obj_mod.infeasible_objective(pen_v), report.reason, report.message
+    return CandidateResult(**base, objective=value, feasible=report.feasible, penalty=pen_v, reason=reason,
+                           message=msg, scores=tuple(scores), top_k=tuple(tops),
                            timings=Timings(build_s=build_s, checks_s=checks_s, closing_s=closing_s,
                                            metric_s=metric_s, total_s=time.perf_counter() - t0))
 

@@ -31,7 +31,8 @@ def write_best_params(run_dir: Path, tpl, params, *, header: str) -> Path:
 
 
 def _write_parts(run_dir: Path, tpl, params) -> list[Path]:
-    """Adapter: the winner's parts at export fidelity, one binary STL per distinct part (export engineer's writer)."""
+    """Adapter: the winner's printed parts at print fidelity, one binary STL each (the export engineer's STL writer;
+    their ``export_design`` entry point replaces this once it lands)."""
     from gripcad import cad
     from gripcad.export.stl import write_stl
 
@@ -39,8 +40,11 @@ def _write_parts(run_dir: Path, tpl, params) -> list[Path]:
     if not build.ok:
         return []
     meshes = cad.mesh_parts(build, EXPORT_FIDELITY)
+    printed = {p.name for p in build.parts if p.printed}
     out = []
     for name, m in sorted(meshes.items()):
+        if name not in printed:  # steel pins and the servo are bought, not printed
+            continue
         path = run_dir / f"{name}.stl"
         write_stl(path, m.vertices, m.faces, header=f"gripcad {tpl.NAME} {name}, mm")
         out.append(path)
@@ -53,7 +57,7 @@ def _constraint_report(run_dir: Path, tpl, params) -> tuple[object, list[Path]]:
 
     report = feasibility.evaluate(tpl, params, fidelity=EXPORT_FIDELITY, full=True)
     paths = [run_dir / "constraints.json"]
-    atomic.write_json(paths[0], report.as_dict())
+    atomic.write_json(paths[0], json_safe(report.as_dict()))
     try:
         from gripcad.report import constraints as report_mod
     except ImportError:
@@ -64,6 +68,19 @@ def _constraint_report(run_dir: Path, tpl, params) -> tuple[object, list[Path]]:
     return report, paths
 
 
+def json_safe(obj):
+    """``obj`` with every non-finite float replaced by None (JSON has no NaN/inf), recursively."""
+    if isinstance(obj, float):
+        return obj if np.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_safe(v) for v in obj]
+    if isinstance(obj, np.generic):
+        return json_safe(obj.item())
+    return obj
+
+
 def _parallel_jaw(objects, grasp: GraspSettings) -> CandidateResult | None:
     """Adapter: the Baxter parallel-jaw gripper's baseline, scored with the same grasp settings."""
     from gripcad.templates import load_template
@@ -72,7 +89,7 @@ def _parallel_jaw(objects, grasp: GraspSettings) -> CandidateResult | None:
         tpl = load_template(PARALLEL_JAW_TEMPLATE)
     except Exception:  # noqa: BLE001 - a missing comparison template must not lose the run's results
         return None
-    return evaluate_params(tpl, tpl.PRESETS["baseline"], objects, grasp)
+    return evaluate_params(tpl, tpl.PRESETS["baseline"], objects, grasp, require_feasible=False)
 
 
 def table_one(baseline: CandidateResult, optimised: CandidateResult, parallel: CandidateResult | None,

@@ -54,6 +54,16 @@ class AnalyticProblem:
                                top_k=tuple(scores))
 
 
+@pytest.fixture(autouse=True)
+def _fresh_worker_caches():
+    """Each test starts like a fresh process (no per-process candidate cache from an earlier test)."""
+    from gripcad.optimise import cache
+
+    cache._WORKER_CACHES.clear()
+    yield
+    cache._WORKER_CACHES.clear()
+
+
 CFG = DEConfig(maxiter=8, popsize=5, seed=3, tol=0.0)
 X0 = (30.0, 40.0, 20.0)
 
@@ -107,6 +117,9 @@ def test_resume_after_stop_equals_uninterrupted(tmp_path):
 def test_keyboard_interrupt_mid_generation_then_resume(tmp_path):
     full_prob = AnalyticProblem()
     full = run_de(full_prob, SerialExecutor(full_prob), CFG, x0=X0)
+    from gripcad.optimise import cache
+
+    cache._WORKER_CACHES.clear()  # the interrupted run is a new process: nothing cached in it yet
     prob = AnalyticProblem(interrupt_after=40)  # dies in generation ~3 (15 members per generation)
     path = tmp_path / ckpt.FILENAME
     h = hist.History(tmp_path / hist.FILENAME)
@@ -163,6 +176,9 @@ def test_dask_local_cluster_equals_serial():
 @dataclass
 class NeverFeasible(AnalyticProblem):
     """Every candidate violates by a slightly different amount: the population sits at ~INFEASIBLE_BASE."""
+
+    def fingerprint(self):
+        return {"never_feasible": 1}
 
     def evaluate(self, xq) -> CandidateResult:
         pen = 1.0 + float(np.sum(xq)) / 300.0
