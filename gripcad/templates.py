@@ -127,3 +127,27 @@ def check_protocol(module: ModuleType, path: Path | str = "?") -> None:
 def template_folder(module: ModuleType) -> Path:
     """The folder a loaded template came from."""
     return Path(module.__file__).resolve().parent
+
+
+def resolve_params(module: ModuleType, *, preset: str | None = None, params_file: str | Path | None = None):
+    """The Params a user asked for: a preset (default "baseline") or a TOML params file on top of the baseline.
+
+    Raises ParamsError / TemplateError with one line (unknown preset, unknown key naming the closest, a value
+    outside its bounds naming the bounds).
+    """
+    from gripcad.errors import ParamsError
+    from gripcad.params import check_bounds, load_toml
+
+    if preset is not None and params_file is not None:
+        raise ParamsError("give either --preset or --params, not both")
+    base = module.PRESETS["baseline"]
+    if params_file is not None:
+        return load_toml(module.Params, params_file, base, aliases=module.ALIASES)
+    name = preset or "baseline"
+    if name not in module.PRESETS:
+        close = difflib.get_close_matches(name, list(module.PRESETS), n=1, cutoff=0.0)
+        hint = f"; did you mean '{close[0]}'?" if close else ""
+        raise ParamsError(f"unknown preset '{name}' of template {module.NAME}{hint}")
+    p = module.PRESETS[name]
+    check_bounds(p)
+    return p

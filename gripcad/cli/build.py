@@ -1,0 +1,121 @@
+"""``gripcad build``: build one design's solids and write one binary STL per part (mm) plus a STEP of the
+assembly (fully open). Nothing is written unless every part built and tessellated into a watertight mesh."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+from gripcad.cli._common import add_json_flag, info, print_json
+from gripcad.errors import UserError
+
+
+class BuildError(UserError):
+    """The requested design cannot be built (its typed reason is in the message)."""
+
+
+def add_parser(subparsers):
+    p = subparsers.add_parser("build", help="build a design: one STL per part + a STEP of the assembly",
+                              description="Build a template's solids for a preset or a params file and write "
+                                          "one binary STL per part (mm) and assembly.step.")
+    p.add_argument("--template", default="robotiq_like", help="template name or folder (default robotiq_like)")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--preset", default=None, help="a preset of the template (default baseline)")
+    g.add_argument("--params", metavar="FILE.toml", default=None, help="params file (TOML, keys at top level)")
+    p.add_argument("--out", metavar="DIR", default=None, help="output folder (default out/stl/<name>/)")
+    p.add_argument("--fidelity", choices=("print", "optimiser"), default="print",
+                   help="print: real gear teeth, fine mesh (default); optimiser: what the optimiser builds")
+    add_json_flag(p)
+    return p
+
+
+def run(args) -> int:
+    from gripcad.cad import mesh_parts
+    from gripcad.templates import load_template, resolve_params
+
+    tpl = load_template(args.template)
+    params = resolve_params(tpl, preset=args.preset, params_file=args.params)
+    name = Path(args.params).stem if args.params else (args.preset or "baseline")
+    out = Path(args.out) if args.out else Path("out") / "stl" / name
+    info(f"building {tpl.NAME} ({name}) at {args.fidelity} fidelity ...", quiet=args.json)
+    res = tpl.build(params, fidelity=args.fidelity)
+    if not res.ok:
+        raise BuildError(f"cannot build {tpl.NAME} ({name}): {res.reason.value}: {res.message}")
+    meshes = mesh_parts(res, args.fidelity)
+    bad = [n for n, m in meshes.items() if not _watertight(m)]
+    if bad:
+        raise BuildError(f"parts are not watertight after tessellation: {', '.join(bad)}")
+    kin = tpl.kinematics(params)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    try:
+        files = []
+        for part, mesh in meshes.items():
+            (tmp / f"{part}.stl").write_bytes(stl_bytes(mesh.vertices, mesh.faces, header=f"gripcad {part} mm"))
+            files.append(f"{part}.stl")
+        write_step_assembly(tmp / "assembly.step", res.solids, kin)
+        files.append("assembly.step")
+        out.mkdir(parents=True, exist_ok=True)
+        for f in files:
+            os.replace(tmp / f, out / f)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    summary = {"template": tpl.NAME, "name": name, "out": str(out), "fidelity": args.fidelity,
+               "build_s": round(res.build_s, 4),
+               "parts": [{"name": s.name, "quantity": s.quantity, "material": s.material, "printed": s.printed,
+                          "file": f"{s.name}.stl", "triangles": int(len(meshes[s.name].faces)),
+                          "volume_mm3": round(meshes[s.name].volume_mm3, 3)} for s in res.parts],
+               "step": "assembly.step"}
+    if args.json:
+        print_json(summary)
+    else:
+        for r in summary["parts"]:
+            print(f"{r['file']:24s} x{r['quantity']}  {r['material']:9s} {r['volume_mm3']:>12.1f} mm^3")
+        print(f"assembly.step  -> {out}")
+    return 0
+
+
+def _watertight(mesh) -> bool:
+    import numpy as np
+
+    f = mesh.faces
+    if len(f) == 0 or mesh.volume_mm3 <= 0:
+        return False
+    e = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
+    _, counts = np.unique(e, axis=0, return_counts=True)
+    return bool(np.all(counts == 2))
+
+
+def stl_bytes(vertices, faces, *, header: str = "gripcad") -> bytes:
+    """Binary STL (mm) of a triangle mesh: vertices (n, 3) float64, faces (m, 3) int64."""
+    import numpy as np
+
+    tri = vertices[faces]
+    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    ln = np.linalg.norm(n, axis=1, keepdims=True)
+    n = np.divide(n, ln, out=np.zeros_like(n), where=ln > 0)
+    rec = np.zeros(len(faces), dtype=[("n", "<f4", 3), ("v", "<f4", (3, 3)), ("attr", "<u2")])
+    rec["n"] = n
+    rec["v"] = tri
+    head = header.encode("ascii", "replace")[:80].ljust(80, b" ")
+    return head + np.uint32(len(faces)).tobytes() + rec.tobytes()
+
+
+def write_step_assembly(path: Path, solids: dict, kin, q_rad: float = 0.0) -> None:
+    """STEP of every instance placed at its pose (driver angle ``q_rad``, parallel mode), as one compound."""
+    import cadquery as cq
+    from OCP.gp import gp_Trsf
+
+    poses = kin.assembly_poses([q_rad])
+    shapes = []
+    for ins in kin.instances:
+        t = poses[ins.name][0]
+        trsf = gp_Trsf()
+        trsf.SetValues(*(float(v) for v in t[:3, :4].reshape(-1)))
+        shapes.append(solids[ins.part].moved(cq.Location(trsf)))
+    compound = cq.Compound.makeCompound(shapes)
+    status = compound.exportStep(str(path))
+    if status is False or not path.is_file():
+        raise BuildError(f"could not write the STEP assembly {path}")
