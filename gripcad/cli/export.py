@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from gripcad.cli._common import add_json_flag, info, print_json
+from gripcad.cli._common import add_json_flag, add_object_options, info, object_options, print_json
 from gripcad.errors import UserError
 
 
@@ -29,7 +29,11 @@ def add_parser(subparsers):
     p.add_argument("--no-step", action="store_true", help="skip the STEP files")
     p.add_argument("--no-robot", action="store_true", help="skip URDF, Baxter fragments and MJCF")
     p.add_argument("--no-report", action="store_true", help="skip report.html/report.json")
+    p.add_argument("--objects", nargs="+", default=None, metavar="OBJ",
+                   help="objects whose best grasps the report pictures (default: the run's objects)")
+    p.add_argument("--grasps", type=int, default=64, help="grasps sampled per object for the pictures (default 64)")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    add_object_options(p)
     add_json_flag(p)
     return p
 
@@ -59,6 +63,16 @@ def _resolve(args):
     return template or "robotiq_like", params_file, run_dir, out
 
 
+def _run_objects(run_dir):
+    """The objects of a design run (run.json options), or ()."""
+    if run_dir is None or not (run_dir / "run.json").is_file():
+        return ()
+    try:
+        return tuple(json.loads((run_dir / "run.json").read_text(encoding="utf-8"))["options"]["objects"])
+    except (ValueError, KeyError, TypeError):
+        return ()
+
+
 def run(args) -> int:
     from gripcad import params as P
     from gripcad.export.config import ExportConfig
@@ -71,9 +85,20 @@ def run(args) -> int:
     tpl = load_template(template_name)
     params = P.load_toml(tpl.Params, params_file, tpl.PRESETS["baseline"], aliases=getattr(tpl, "ALIASES", {}))
     config = ExportConfig(bed_mm=tuple(args.bed_mm)) if args.bed_mm else ExportConfig()
+    if args.grasps < 1:
+        raise ExportArgsError(f"--grasps must be >= 1, got {args.grasps}")
+    names = tuple(args.objects) if args.objects else _run_objects(run_dir)
+    objects, grasp_config = (), None
+    if names and not args.no_report:
+        from gripcad.grasp.config import GraspConfig
+
+        oo = object_options(args)
+        objects = tuple(oo.load(n) for n in names)  # before any work: a bad name fails with one line
+        grasp_config = GraspConfig(n_grasps=args.grasps, top_k=min(5, args.grasps))
     quiet = args.quiet or args.json
     result = export_design(tpl, params, out, config=config, run_dir=run_dir, robot=not args.no_robot,
-                           step=not args.no_step, report=not args.no_report, log=lambda m: info(m, quiet=quiet))
+                           step=not args.no_step, report=not args.no_report, objects=objects,
+                           grasp_config=grasp_config, log=lambda m: info(m, quiet=quiet))
     for w in result.warnings:
         info(f"warning: {w}", quiet=args.quiet)
     if args.json:

@@ -66,8 +66,11 @@ def _mirror_x(v: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def export_design(template, params, out_dir, *, config: ExportConfig = DEFAULT, run_dir=None,
                   robot: bool = True, step: bool = True, report: bool = True, check_feasibility: bool = True,
-                  log=None) -> ExportResult:
+                  objects=(), grasp_config=None, log=None) -> ExportResult:
     """Export ``params`` of ``template`` (a loaded template module) into ``out_dir``.
+
+    ``objects``: GraspObjects whose best grasps the report pictures (scored on the print meshes with
+    ``grasp_config``, default ``GraspConfig(n_grasps=64)``); ``run_dir``: a design run folder for the report.
 
     Raises :class:`ExportError` (one line) when the design does not build at print fidelity or an exported
     file fails validation. A design that builds but fails a feasibility check at print fidelity is still
@@ -196,8 +199,11 @@ def export_design(template, params, out_dir, *, config: ExportConfig = DEFAULT, 
 
         # ---- feasibility of the print solids
         feas = feas_dict = feasible = None
+        constraint_pics = ()
         if check_feasibility:
-            feas, feasible, feas_dict, msg = _print_feasibility(template, params, build, meshes)
+            log("re-checking feasibility on the print solids")
+            feas, feasible, feas_dict, msg, constraint_pics = _print_feasibility(template, params, build, meshes,
+                                                                                 pictures=report)
             if msg:
                 warnings.append(msg)
             lap("feasibility")
@@ -217,8 +223,15 @@ def export_design(template, params, out_dir, *, config: ExportConfig = DEFAULT, 
             if kin.ok:
                 q = np.linspace(0.0, kin.q_limits_rad[1], 60)
                 jaw = (q, np.asarray(kin.jaw_gap_mm(q), float))
+            grasp_pics, scored = (), None
+            if objects and kin.ok:
+                log(f"scoring grasps on {len(objects)} object(s) for the report pictures")
+                grasp_pics, scored = _grasp_pictures(kin, meshes, objects, grasp_config)
+                lap("grasps")
             data = dr.collect(run_dir, template=template, params=params, feasibility=feas, bom=bom.as_dict(),
-                              jaw_gap=jaw, design_pictures=_design_pictures(template, params, kin, meshes))
+                              jaw_gap=jaw, design_pictures=_design_pictures(template, params, kin, meshes),
+                              constraint_pictures=constraint_pics, grasp_pictures=grasp_pics,
+                              export_scores=scored)
             dr.write_report(data, stage)
             rel(stage / "report.html")
             rel(stage / "report.json")
@@ -254,17 +267,42 @@ def _move_into(stage: Path, out_dir: Path) -> None:
         os.replace(src, dst)
 
 
-def _print_feasibility(template, params, build, meshes):
-    """Re-run every feasibility check on the print-fidelity solids. -> (report, feasible, dict, warning)."""
+def _print_feasibility(template, params, build, meshes, *, pictures: bool):
+    """Re-run every feasibility check on the print-fidelity solids.
+
+    -> (report, feasible, report dict, warning, constraint pictures (Picture, ...))."""
     try:
         from gripcad.feasibility import evaluate_full
     except ImportError:
-        return None, None, None, "feasibility engine not available: print solids not re-checked"
+        return None, None, None, "feasibility engine not available: print solids not re-checked", ()
     ev = evaluate_full(template, params, full=True, fidelity="print", build=build, meshes=meshes)
     rep = ev.report
     failed = [c.name for c in rep.checks if not c.passed and not c.skipped]
     msg = "" if rep.feasible else f"print solids FAIL feasibility: {', '.join(failed) or rep.reason.value}"
-    return rep, bool(rep.feasible), rep.as_dict(), msg
+    pics = ()
+    if pictures:
+        from gripcad.report import constraints as cr
+        from gripcad.report.design_report import Picture
+
+        pics = tuple(Picture(c, png) for c, png in cr.pictures(ev))
+    return rep, bool(rep.feasible), rep.as_dict(), msg, pics
+
+
+def _grasp_pictures(kin, meshes, objects, grasp_config):
+    """Best grasps of this design on each object (print meshes). -> (pictures, {object: {best, top_k}})."""
+    from gripcad.grasp.config import GraspConfig
+    from gripcad.grasp.picture import best_grasps_png
+    from gripcad.grasp.quality import evaluate_design
+    from gripcad.report.design_report import Picture
+
+    cfg = grasp_config or GraspConfig(n_grasps=64)
+    pics, scores = [], {}
+    for obj in objects:
+        sc = evaluate_design(kin, meshes, obj, cfg)
+        pics.append(Picture(f"Best grasps on {obj.name} ({cfg.n_grasps} sampled, seed {cfg.seed})",
+                            best_grasps_png(obj, sc, kin, meshes, title=obj.name)))
+        scores[obj.name] = {"best": sc.best, "top_k": sc.top_k, "n_grasps": cfg.n_grasps}
+    return tuple(pics), scores
 
 
 def _robot(template, params, kin, build, meshes, robot_dir: Path, config):

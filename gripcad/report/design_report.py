@@ -175,8 +175,13 @@ def _read_json(path: Path, notes: list[str]):
 
 
 def collect(run_dir=None, *, template=None, params=None, feasibility=None, bom=None, jaw_gap=None,
-            evaluation=None, design_pictures=(), constraint_pictures=(), grasp_pictures=()) -> ReportData:
-    """Gather report inputs from a run folder and/or objects the caller already has (those win)."""
+            evaluation=None, design_pictures=(), constraint_pictures=(), grasp_pictures=(),
+            export_scores=None) -> ReportData:
+    """Gather report inputs from a run folder and/or objects the caller already has (those win).
+
+    ``export_scores``: {object: {"best", "top_k", "n_grasps"}} of this design scored at export; they fill the
+    "optimised" column of Table I only when no evaluation.json exists (and the report says so).
+    """
     notes: list[str] = []
     run = history = None
     rd = Path(run_dir) if run_dir is not None else None
@@ -214,6 +219,12 @@ def collect(run_dir=None, *, template=None, params=None, feasibility=None, bom=N
                     notes.append(f"{name} could not be read ({exc})")
                 break
     evaluation = normalise_evaluation(evaluation)
+    if evaluation is None and export_scores:
+        evaluation = {"designs": {"optimised": {"objects": {o: {"best": v["best"], "top_k": v["top_k"]}
+                                                            for o, v in export_scores.items()}}}}
+        n = max(v.get("n_grasps", 0) for v in export_scores.values())
+        notes.append(f"Table I: no design run, so only this design was scored (at export, {n} grasps per object; "
+                     "shown as 'optimised'); parallel jaw and baseline need 'gripcad design'")
     if feasibility is not None and not isinstance(feasibility, (list, tuple)):
         feasibility = [c.as_dict() for c in feasibility.checks]
     return ReportData(

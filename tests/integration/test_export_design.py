@@ -19,12 +19,13 @@ PARAMS = "proximal_length_mm = 57.3\ndistal_length_mm = 42.0\n"
 
 
 @pytest.fixture(scope="module")
-def exported(tmp_path_factory):
+def exported(tmp_path_factory, egad_dir):
     d = tmp_path_factory.mktemp("export")
     (d / "p.toml").write_text(PARAMS)
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):
-        rc = main(["export", "--params", str(d / "p.toml"), "--out", str(d / "out"), "--json"])
+        rc = main(["export", "--params", str(d / "p.toml"), "--out", str(d / "out"), "--json", "--objects", "E1",
+                   "--grasps", "16", "--egad-dir", str(egad_dir)])
     assert rc == 0
     doc = json.loads(buf.getvalue())  # --json: stdout is exactly one JSON document
     return d / "out", doc
@@ -39,6 +40,9 @@ def design():
     p = tpl.PRESETS["baseline"]
     b = tpl.build(p, fidelity="print")
     return tpl, p, b, cad.mesh_parts(b, "print"), tpl.kinematics(p)
+
+
+pytestmark = pytest.mark.egad
 
 
 def test_one_valid_stl_per_printed_part(exported, design):
@@ -132,6 +136,12 @@ def test_bom_and_print_feasibility_and_report(exported, design):
     caps = [f["caption"] for f in rep["figures"]]
     assert "This design (open)" in caps and "Baseline (open)" in caps
     assert any("Jaw gap" in c for c in caps)
+    assert "Best grasps on E1 (16 sampled, seed 0)" in caps
+    assert any(c.startswith("open (q = 0)") for c in caps)  # the constraint pictures of the feasibility report
+    t1 = {(r[0], r[1]): r for r in rep["tables"]["table1"]["rows"]}
+    assert t1[("E1", "best")][2:4] == [None, None]  # parallel jaw and baseline need a design run
+    assert 0 < t1[("E1", "best")][4] <= t1[("E1", "top_k")][4]  # this design, gravity metric: best <= top-k
+    assert any("only this design was scored" in m for m in rep["missing"])
     assert set(doc["files"]) == {str(p.relative_to(out)) for p in out.rglob("*") if p.is_file()}
 
 
