@@ -36,6 +36,11 @@ class GraspConfig:
                                   doc="a part point within this distance of the object surface is in contact")
     open_penetration_mm: float = param(0.5, unit="mm", bounds=(0.0, 10.0),
                                        doc="an open gripper deeper than this inside the object is a discarded sample")
+    approach: str = param("retract", unit="-",
+                          doc="'touch': palm on the point, discard if the open gripper penetrates (the lead's "
+                              "rule); 'retract': back off along the approach axis to the first clear standoff")
+    max_standoff_mm: float = param(40.0, unit="mm", bounds=(0.0, 500.0),
+                                   doc="'retract': discard a sample needing a larger standoff")
     q_step_rad: float = param(0.0044, unit="rad", bounds=(1e-4, 0.1),
                               doc="closing angle grid (0.25 deg); the answer is exact to one grid step")
     point_spacing_mm: float = param(2.0, unit="mm", bounds=(0.2, 20.0),
@@ -52,6 +57,10 @@ class GraspConfig:
             from gripcad.errors import ParamsError
 
             raise ParamsError(f"unknown grasp metric '{self.metric}'; use 'gravity' or 'ferrari-canny'")
+        if self.approach not in ("touch", "retract"):
+            from gripcad.errors import ParamsError
+
+            raise ParamsError(f"unknown approach '{self.approach}'; use 'touch' or 'retract'")
 
     @property
     def cannot_hold(self) -> float:

@@ -87,15 +87,15 @@ class Closed:
     n_drawn: int
 
 
-def select_samples(model, grid, pool: sampling.GraspSet, n: int, open_penetration_mm: float) -> tuple[np.ndarray, int]:
-    """First n pool indices whose open gripper does not penetrate deeper than open_penetration_mm."""
+def select_samples(model, grid, pool_poses: np.ndarray, n: int, open_penetration_mm: float) -> tuple[np.ndarray, int]:
+    """First n indices of pool_poses (N, 4, 4) whose open gripper is not deeper than open_penetration_mm."""
     keep = []
     got = 0
     drawn = 0
     chunk = max(64, n)
-    while got < n and drawn < len(pool):
-        sl = np.arange(drawn, min(drawn + chunk, len(pool)))
-        clr = closing.open_clearance(model, grid, pool.poses[sl], -open_penetration_mm)
+    while got < n and drawn < len(pool_poses):
+        sl = np.arange(drawn, min(drawn + chunk, len(pool_poses)))
+        clr = closing.open_clearance(model, grid, pool_poses[sl], -open_penetration_mm)
         ok = sl[clr >= -open_penetration_mm]
         need = n - got
         if len(ok) >= need:
@@ -108,12 +108,40 @@ def select_samples(model, grid, pool: sampling.GraspSet, n: int, open_penetratio
     return (np.concatenate(keep) if keep else np.zeros(0, dtype=np.int64)), drawn
 
 
+def select_retracted(model, grid, pool_poses: np.ndarray, n: int, open_penetration_mm: float,
+                     max_standoff_mm: float) -> tuple[np.ndarray, int, np.ndarray]:
+    """First n indices of pool_poses whose open gripper clears the object within max_standoff_mm of retreat;
+    returns (indices, samples drawn, standoffs (n,) mm)."""
+    keep, backs = [], []
+    got = drawn = 0
+    chunk = max(64, n)
+    while got < n and drawn < len(pool_poses):
+        sl = np.arange(drawn, min(drawn + chunk, len(pool_poses)))
+        back = closing.standoff(model, grid, pool_poses[sl], open_penetration_mm, max_standoff_mm)
+        ok = np.isfinite(back)
+        sel = sl[ok][: n - got]
+        drawn = int(sel[-1]) + 1 if len(sel) == n - got else int(sl[-1]) + 1
+        keep.append(sel)
+        backs.append(back[ok][: len(sel)])
+        got += len(sel)
+    if not keep:
+        return np.zeros(0, dtype=np.int64), drawn, np.zeros(0)
+    return np.concatenate(keep), drawn, np.concatenate(backs)
+
+
 def close_object(model, obj, config: GraspConfig) -> Closed:
     """Sample (common random numbers), discard penetrating samples, close and collect contacts."""
     grid = sdf.object_sdf(obj, spacing_mm=config.sdf_spacing_mm, margin_mm=config.sdf_margin_mm)
     pool = sampling.grasp_set(obj, config.n_grasps * config.max_attempts_factor, seed=config.seed)
-    idx, drawn = select_samples(model, grid, pool, config.n_grasps, config.open_penetration_mm)
-    poses = pool.poses[idx]
+    poses_all = pool.poses @ closing.palm_offset(model)
+    if config.approach == "retract":
+        idx, drawn, back = select_retracted(model, grid, poses_all, config.n_grasps, config.open_penetration_mm,
+                                            config.max_standoff_mm)
+        poses = poses_all[idx].copy()
+        poses[:, :3, 3] -= back[:, None] * poses[:, :3, 2]
+    else:
+        idx, drawn = select_samples(model, grid, poses_all, config.n_grasps, config.open_penetration_mm)
+        poses = poses_all[idx]
     res = closing.close(model, grid, poses, config.contact_tol_mm)
     con = contacts.collect(model, grid, poses, res, tol_mm=config.contact_tol_mm,
                            max_per_link=config.max_points_per_link, include_palm=config.include_palm)

@@ -1,4 +1,4 @@
-"""Closing, contacts, sampling and Q on analytic box grippers (tests/unit/_grasp_fakes.py) and a sphere."""
+"""Closing, contacts, sampling and Q on analytic box grippers (defined below) and a sphere."""
 
 from __future__ import annotations
 

@@ -1,0 +1,198 @@
+"""``gripcad evaluate``: the paper's Table I (best / top-k grasp score per object and gripper).
+
+Gripper specs: ``TEMPLATE`` (its baseline), ``TEMPLATE:PRESET``, ``TEMPLATE:FILE.toml`` or a bare ``FILE.toml``
+(a params file of the robotiq_like template). Everything is loaded and checked before any file is written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from gripcad.cli._common import add_json_flag, add_object_options, info, object_options, print_json
+from gripcad.errors import UserError
+
+DEFAULT_OUT = "out/stl/evaluate"
+DEFAULT_TEMPLATE = "robotiq_like"
+
+
+class EvaluateError(UserError):
+    """A gripper spec that cannot be evaluated."""
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "evaluate", help="score grippers on objects: the paper's Table I (best and top-k grasp)",
+        description="Sample grasps on the true object meshes, close each gripper adaptively, score every grasp "
+                    "and print Table I (rows Best/Top-k per object, one column per gripper). Writes "
+                    "table.json, table.csv and a picture of the best grasps per object and gripper to --out.")
+    p.add_argument("--objects", nargs="+", default=["E1", "F1"], metavar="OBJ",
+                   help="EGAD names or mesh paths (default: E1 F1)")
+    p.add_argument("--grippers", nargs="+", default=["baxter_parallel", "robotiq_like:baseline"], metavar="SPEC",
+                   help="TEMPLATE, TEMPLATE:PRESET, TEMPLATE:FILE.toml or FILE.toml (robotiq_like params); "
+                        "default: baxter_parallel robotiq_like:baseline")
+    p.add_argument("--grasps", type=int, default=500, help="valid sampled grasps per object (default 500)")
+    p.add_argument("--top-k", type=int, default=5, help="Q = mean of the best k grasps (default 5)")
+    p.add_argument("--metric", choices=("gravity", "ferrari-canny"), default="gravity",
+                   help="gravity: total normal force to hold the object [N], lower is better (default); "
+                        "ferrari-canny: L1 epsilon, higher is better")
+    p.add_argument("--seed", type=int, default=0, help="grasp sampling seed (default 0)")
+    p.add_argument("--include-palm", action="store_true", help="count palm/base contacts (paper: excluded)")
+    p.add_argument("--out", default=DEFAULT_OUT, metavar="DIR", help=f"output folder (default {DEFAULT_OUT})")
+    p.add_argument("--no-pictures", action="store_true", help="skip the PNG pictures")
+    add_object_options(p)
+    add_json_flag(p)
+    return p
+
+
+def _parse_spec(spec: str):
+    """(label, template module, params)."""
+    from pathlib import Path
+
+    from gripcad import params as P
+    from gripcad.templates import load_template
+
+    name, _, rest = spec.partition(":")
+    if spec.endswith(".toml") and not rest:
+        name, rest = DEFAULT_TEMPLATE, spec
+    tpl = load_template(name)
+    if not rest:
+        rest = "baseline"
+    if rest.endswith(".toml"):
+        if not Path(rest).is_file():
+            raise EvaluateError(f"params file {rest} not found (gripper spec '{spec}')")
+        params = P.load_toml(tpl.Params, rest, tpl.PRESETS["baseline"], aliases=tpl.ALIASES)
+        label = spec if ":" in spec else Path(rest).stem
+    else:
+        if rest not in tpl.PRESETS:
+            raise EvaluateError(f"template {tpl.NAME} has no preset '{rest}'; presets: {', '.join(tpl.PRESETS)}")
+        params = tpl.PRESETS[rest]
+        label = spec
+    return label, tpl, params
+
+
+def _design(label, tpl, params):
+    """(kinematics, part meshes) of a gripper; EvaluateError if it cannot be built."""
+    from gripcad.cad import mesh_parts
+
+    kin = tpl.kinematics(params)
+    if not kin.ok:
+        raise EvaluateError(f"gripper '{label}' has no valid linkage: {kin.message}")
+    build = tpl.build(params)
+    if not build.ok:
+        raise EvaluateError(f"gripper '{label}' cannot be built ({build.reason.value}): {build.message}")
+    return kin, mesh_parts(build, "optimiser")
+
+
+def _progress(i: int, n: int, text: str, quiet: bool) -> None:
+    if quiet:
+        return
+    width = 24
+    fill = int(width * i / max(n, 1))
+    end = "\n" if (i >= n or not sys.stderr.isatty()) else ""
+    sys.stderr.write(("\r" if sys.stderr.isatty() else "") + f"[{'#' * fill}{'-' * (width - fill)}] {i}/{n} {text}"
+                     + ("\x1b[K" if sys.stderr.isatty() else "") + end)
+    sys.stderr.flush()
+
+
+def table_text(doc: dict) -> str:
+    """Table I layout: rows Best/Top-k per object, one column per gripper, then the mode fractions."""
+    grippers = doc["grippers"]
+    k = doc["top_k"]
+    unit = " [N]" if doc["metric"] == "gravity" else " [eps]"
+    head = ["" + unit] + grippers
+    rows = []
+    for o in doc["objects"]:
+        for key, lab in (("best", f"Best {o}"), ("top_k", f"Top {k} {o}")):
+            rows.append([lab] + [f"{doc['table'][o][g][key]:.3f}" for g in grippers])
+    for o in doc["objects"]:
+        rows.append([f"pinch/enc/invalid {o}"] + [
+            "/".join(f"{100 * doc['table'][o][g]['fractions'][m]:.0f}%" for m in ("pinch", "encompassing", "invalid"))
+            for g in grippers])
+    widths = [max(len(r[i]) for r in [head] + rows) for i in range(len(head))]
+
+    def fmt(r):
+        return "  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(r, widths, strict=True)))
+
+    return "\n".join([fmt(head), "  ".join("-" * w for w in widths)] + [fmt(r) for r in rows])
+
+
+def _csv(doc: dict) -> str:
+    lines = ["object,gripper,metric,best,top_k,k,n_samples,n_drawn,n_valid,n_hold,pinch,encompassing,invalid"]
+    for o in doc["objects"]:
+        for g in doc["grippers"]:
+            c = doc["table"][o][g]
+            f = c["fractions"]
+            lines.append(f"{o},{g},{doc['metric']},{c['best']:.6g},{c['top_k']:.6g},{doc['top_k']},{c['n_samples']},"
+                         f"{c['n_drawn']},{c['n_valid']},{c['n_hold']},{f['pinch']:.4f},{f['encompassing']:.4f},"
+                         f"{f['invalid']:.4f}")
+    return "\n".join(lines) + "\n"
+
+
+def run(args) -> int:
+    import re
+    from pathlib import Path
+
+    from gripcad import atomic
+    from gripcad.grasp import quality
+    from gripcad.grasp.config import GraspConfig
+
+    if args.grasps < 1 or args.top_k < 1:
+        raise EvaluateError("--grasps and --top-k must be positive integers")
+    if args.top_k > args.grasps:
+        raise EvaluateError(f"--top-k {args.top_k} exceeds --grasps {args.grasps}")
+    quiet = bool(args.json)
+    opts = object_options(args)
+    cfg = GraspConfig(n_grasps=args.grasps, top_k=args.top_k, metric=args.metric, seed=args.seed,
+                      include_palm=args.include_palm)
+    # everything the user can get wrong, before any work or output
+    objects = [opts.load(o) for o in args.objects]
+    specs = [_parse_spec(s) for s in args.grippers]
+    labels = [s[0] for s in specs]
+    if len(set(labels)) != len(labels):
+        raise EvaluateError("the same gripper is listed twice")
+    info(f"evaluate: {len(objects)} object(s) x {len(specs)} gripper(s), {args.grasps} grasps each, "
+         f"metric {args.metric}", quiet=quiet)
+    designs = [(label, *_design(label, tpl, params)) for label, tpl, params in specs]
+    n_jobs = len(objects) * len(designs)
+    table: dict = {}
+    scores: dict = {}
+    done = 0
+    _progress(0, n_jobs, "", quiet)
+    for obj in objects:
+        table[obj.name] = {}
+        for label, kin, meshes in designs:
+            s = quality.evaluate_design(kin, meshes, obj, cfg)
+            scores[(obj.name, label)] = (s, kin, meshes)
+            table[obj.name][label] = {
+                "best": s.best, "top_k": s.top_k, "n_samples": s.n_samples, "n_drawn": s.n_drawn,
+                "n_valid": s.n_valid, "n_hold": s.n_hold, "fractions": s.fractions,
+                "time_s": round(s.timings.model_s + s.timings.closing_s + s.timings.metric_s, 4)}
+            done += 1
+            _progress(done, n_jobs, f"{obj.name} {label}", quiet)
+    doc = {"metric": args.metric, "unit": "N" if args.metric == "gravity" else "-", "top_k": args.top_k,
+           "grasps": args.grasps, "seed": args.seed, "cannot_hold": cfg.cannot_hold,
+           "objects": [o.name for o in objects], "grippers": labels, "table": table, "files": []}
+    out = Path(args.out)
+    files = [out / "table.json", out / "table.csv"]
+    pictures = {}
+    if not args.no_pictures:
+        from gripcad.grasp.picture import best_grasps_png
+
+        for (oname, label), (s, kin, meshes) in scores.items():
+            safe = re.sub(r"[^A-Za-z0-9_.-]+", "_", label)
+            path = out / f"best_{oname}_{safe}.png"
+            obj = next(o for o in objects if o.name == oname)
+            pictures[path] = best_grasps_png(obj, s, kin, meshes, title=f"{oname} - {label}")
+            files.append(path)
+    doc["files"] = [str(f) for f in files]
+    for path, png in pictures.items():
+        atomic.write_bytes(path, png)
+    atomic.write_text(out / "table.csv", _csv(doc))
+    atomic.write_json(out / "table.json", doc)
+    if args.json:
+        print_json(doc)
+    else:
+        print(table_text(doc))
+        print(f"wrote {', '.join(str(f) for f in files)}")
+    return 0
