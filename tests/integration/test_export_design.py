@@ -181,3 +181,29 @@ def test_run_dir_export_uses_best_params(tmp_path, capsys):
     assert rows["palm_width_mm"][1] == 27.0 and rows["palm_width_mm"][2] == base.palm_width_mm
     repro = {r[0]: r[1] for r in rep["tables"]["reproducibility"]["rows"]}
     assert repro["seed"] == 7 and repro["command"] == "gripcad design"
+
+
+def test_print_orientation_is_invariant_under_rigid_transforms(design):
+    """Whatever pose a part arrives in, it lands on the same face: same height, footprint and bed contact."""
+    from gripcad.export.placement import print_orientation
+
+    _, _, build, meshes, _ = design
+    rng = np.random.default_rng(3)
+    for s in build.parts:
+        if not s.printed:
+            continue
+        m = meshes[s.name]
+        T0, f0 = print_orientation(m.vertices, m.faces)
+        p0 = m.vertices @ T0[:3, :3].T + T0[:3, 3]
+        ext0 = p0.max(0) - p0.min(0)
+        for _ in range(3):
+            G = trimesh.transformations.random_rotation_matrix(rng.random(3))
+            G[:3, 3] = rng.uniform(-300, 300, 3)
+            v = m.vertices @ G[:3, :3].T + G[:3, 3]
+            T, f = print_orientation(v, m.faces)
+            p = v @ T[:3, :3].T + T[:3, 3]
+            assert f.area_mm2 == pytest.approx(f0.area_mm2, rel=1e-6), s.name
+            assert p[:, 2].min() == pytest.approx(0.0, abs=1e-6)
+            ext = p.max(0) - p.min(0)
+            assert ext[2] == pytest.approx(ext0[2], abs=1e-5), s.name
+            assert sorted(ext[:2]) == pytest.approx(sorted(ext0[:2]), abs=1e-3), s.name
