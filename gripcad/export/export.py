@@ -231,7 +231,8 @@ def export_design(template, params, out_dir, *, config: ExportConfig = DEFAULT, 
             data = dr.collect(run_dir, template=template, params=params, feasibility=feas, bom=bom.as_dict(),
                               jaw_gap=jaw, design_pictures=_design_pictures(template, params, kin, meshes),
                               constraint_pictures=constraint_pics, grasp_pictures=grasp_pics,
-                              export_scores=scored)
+                              export_scores=scored, export={"timings_s": dict(timings),
+                                                            "versions": dr.versions()})
             dr.write_report(data, stage)
             rel(stage / "report.html")
             rel(stage / "report.json")

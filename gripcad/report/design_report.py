@@ -61,6 +61,7 @@ class ReportData:
     bom: dict | None = None  # Bom.as_dict()
     run: dict | None = None  # run.json
     notes: tuple[str, ...] = field(default=())  # extra "missing"/warning lines from the collector
+    export: dict | None = None  # {"timings_s": {...}, "versions": {...}} of the export that wrote the report
 
 
 # --------------------------------------------------------------------------------------------- figures
@@ -176,7 +177,7 @@ def _read_json(path: Path, notes: list[str]):
 
 def collect(run_dir=None, *, template=None, params=None, feasibility=None, bom=None, jaw_gap=None,
             evaluation=None, design_pictures=(), constraint_pictures=(), grasp_pictures=(),
-            export_scores=None) -> ReportData:
+            export_scores=None, export=None) -> ReportData:
     """Gather report inputs from a run folder and/or objects the caller already has (those win).
 
     ``export_scores``: {object: {"best", "top_k", "n_grasps"}} of this design scored at export; they fill the
@@ -232,6 +233,7 @@ def collect(run_dir=None, *, template=None, params=None, feasibility=None, bom=N
         constraints=tuple(feasibility) if feasibility is not None else None,
         constraint_pictures=tuple(constraint_pictures), jaw_gap=jaw_gap, evaluation=evaluation,
         grasp_pictures=tuple(grasp_pictures), history=history, bom=bom, run=run, notes=tuple(notes),
+        export=export,
     )
 
 
@@ -253,6 +255,22 @@ def normalise_evaluation(ev):
         designs[short] = {"objects": {o: {"best": c.get("best", {}).get(o), "top_k": c.get("top_k", {}).get(o)}
                                       for o in names}}
     return {"designs": designs, "metric": ev.get("metric"), "lower_is_better": ev.get("lower_is_better")}
+
+
+def versions() -> dict:
+    """Versions of gripcad and the libraries that shape its output (for the reproducibility table)."""
+    import importlib.metadata as md
+    import platform
+
+    import gripcad
+
+    out = {"gripcad": gripcad.__version__, "python": platform.python_version()}
+    for pkg in ("numpy", "scipy", "cadquery", "manifold3d", "trimesh", "python-fcl", "mujoco", "matplotlib"):
+        try:
+            out[pkg] = md.version(pkg)
+        except md.PackageNotFoundError:
+            out[pkg] = None
+    return out
 
 
 def _git_hash() -> str | None:
@@ -369,6 +387,9 @@ def build(data: ReportData) -> tuple[str, dict]:
         missing.append("git hash of the run: not recorded in run.json (the report's own checkout is shown)")
     repro_keys = ("command", "seed", "git_hash", "git_hash_at_report", "template", "objects", "generations",
                   "nfev", "versions", "timings_s", "timings")
+    for k, v in (data.export or {}).items():
+        run[f"export_{k}"] = v
+        repro_keys += (f"export_{k}",)
     tables["reproducibility"] = _table(("key", "value"), [
         (k, json.dumps(run[k], sort_keys=True) if isinstance(run[k], (dict, list)) else run[k])
         for k in repro_keys if k in run])

@@ -181,6 +181,7 @@ def test_run_dir_export_uses_best_params(tmp_path, capsys):
     assert rows["palm_width_mm"][1] == 27.0 and rows["palm_width_mm"][2] == base.palm_width_mm
     repro = {r[0]: r[1] for r in rep["tables"]["reproducibility"]["rows"]}
     assert repro["seed"] == 7 and repro["command"] == "gripcad design"
+    assert json.loads(repro["export_versions"])["cadquery"] and "stl" in json.loads(repro["export_timings_s"])
 
 
 def test_print_orientation_is_invariant_under_rigid_transforms(design):
