@@ -42,10 +42,10 @@ class Params:
     finger_thickness_mm: float = param(13.5, unit="mm", bounds=(2.0, 40.0), doc="finger bar along x")
     finger_width_mm: float = param(10.0, unit="mm", bounds=(2.0, 40.0), doc="finger bar along y")
     finger_base_z_mm: float = param(2.5, unit="mm", bounds=(0.0, 20.0), doc="finger bar bottom above the palm face")
-    tip_thickness_mm: float = param(7.0, unit="mm", bounds=(1.0, 20.0), doc="basic soft tip along x")
+    tip_thickness_mm: float = param(7.0, unit="mm", bounds=(6.0, 12.0), doc="basic soft tip along x")
     tip_width_mm: float = param(16.0, unit="mm", bounds=(2.0, 40.0), doc="basic soft tip along y")
     tip_length_mm: float = param(37.0, unit="mm", bounds=(5.0, 80.0), doc="basic soft tip along z")
-    tip_inset_mm: float = param(1.25, unit="mm", bounds=(-10.0, 10.0), doc="tip face inboard of the finger face")
+    tip_inset_mm: float = param(1.25, unit="mm", bounds=(-5.0, 5.0), doc="tip face inboard of the finger face")
     tip_top_above_mm: float = param(3.5, unit="mm", bounds=(-20.0, 20.0), doc="tip top above the finger end")
     base_radius_mm: float = param(29.0, unit="mm", bounds=(5.0, 100.0), doc="base collision cylinder radius")
     base_length_mm: float = param(100.0, unit="mm", bounds=(10.0, 300.0), doc="base cylinder length (x)")
@@ -195,18 +195,22 @@ def build(p: Params, *, fidelity: str = "optimiser") -> BuildResult:
         solids = {}
         parts = []
         sides = ("right",) if _symmetric(p) else ("left", "right")
-        for side in sides:
-            length = p.finger_right_mm if side == "right" else p.finger_left_mm
-            # finger frame: x = 0 on the bar's inner face, bar extends outward (+x), z from the palm up
-            solids[_part(p, "finger", side)] = sh.box(0.0, p.finger_thickness_mm, -p.finger_width_mm / 2,
-                                                      p.finger_width_mm / 2, p.finger_base_z_mm,
-                                                      p.finger_base_z_mm + length)
-            parts.append(PartSpec(_part(p, "finger", side), 2 if _symmetric(p) else 1, "PLA", True))
         length = min(p.finger_left_mm, p.finger_right_mm)
         top = p.finger_base_z_mm + length + p.tip_top_above_mm
+        tip_z0 = max(top - p.tip_length_mm, p.finger_base_z_mm)
+        x_seat = p.tip_thickness_mm - p.tip_inset_mm  # the bar is stepped back where the tip sits on it
+        for side in sides:
+            flen = p.finger_right_mm if side == "right" else p.finger_left_mm
+            # finger frame: x = 0 on the bar's inner face, bar extends outward (+x), z from the palm up
+            w = p.finger_width_mm / 2
+            pieces = [sh.box(max(x_seat, 0.0), p.finger_thickness_mm, -w, w, max(tip_z0, p.finger_base_z_mm),
+                             p.finger_base_z_mm + flen)]
+            if tip_z0 > p.finger_base_z_mm + 1e-6:
+                pieces.insert(0, sh.box(0.0, p.finger_thickness_mm, -w, w, p.finger_base_z_mm, tip_z0 + 1e-3))
+            solids[_part(p, "finger", side)] = sh.single_solid(sh.fuse(*pieces)) if len(pieces) > 1 else pieces[0]
+            parts.append(PartSpec(_part(p, "finger", side), 2 if _symmetric(p) else 1, "PLA", True))
         x0 = -p.tip_inset_mm
-        solids["tip"] = sh.box(x0, x0 + p.tip_thickness_mm, -p.tip_width_mm / 2, p.tip_width_mm / 2,
-                               max(top - p.tip_length_mm, p.finger_base_z_mm), top)
+        solids["tip"] = sh.box(x0, x0 + p.tip_thickness_mm, -p.tip_width_mm / 2, p.tip_width_mm / 2, tip_z0, top)
         r = p.base_radius_mm
         solids["base"] = sh.cylinder_y(0.0, -r, r, p.base_length_mm).rotate((0, 0, 0), (0, 0, 1), 90)
         parts += [PartSpec("tip", 2, "PLA", True), PartSpec("base", 1, "purchased", False)]
@@ -218,6 +222,17 @@ def build(p: Params, *, fidelity: str = "optimiser") -> BuildResult:
         return BuildResult(False, FailureReason.INVALID_SOLID, f"invalid solid(s): {', '.join(bad)}", solids,
                            tuple(parts), time.perf_counter() - t0)
     return BuildResult(True, FailureReason.NONE, "", solids, tuple(parts), time.perf_counter() - t0)
+
+
+def dimension_marks(kin: Kinematics) -> list[tuple[str, tuple[float, float], tuple[float, float]]]:
+    """The design parameters as dimension arrows on the baseline picture (gripper frame x-z, open)."""
+    p = kin.params
+    x = float(kin._face_x(0.0)[0])
+    top = p.finger_base_z_mm + p.finger_right_mm
+    return [("finger_length_mm", (x + p.finger_thickness_mm + 4, p.finger_base_z_mm),
+             (x + p.finger_thickness_mm + 4, top)),
+            ("jaw gap", (-x + p.tip_inset_mm, top - 10.0), (x - p.tip_inset_mm, top - 10.0)),
+            ("slot_offset_mm", (x - p.slot_offset_mm, -8.0), (x, -8.0))]
 
 
 def parameter_table() -> list[dict]:

@@ -617,6 +617,18 @@ def _adapter(p: Params, sh):
     return sh.single_solid(sh.cut(plate, *tools))
 
 
+def dimension_marks(kin: Kinematics) -> list[tuple[str, tuple[float, float], tuple[float, float]]]:
+    """The design parameters as dimension arrows on the baseline picture (gripper frame x-z, open state)."""
+    r, l_ = kin.geometry["right"], kin.geometry["left"]
+    b, d = r.loop.b, r.loop.d0
+    tip = (d[0] + 12.0, d[1] + r.distal_mm)
+    return [("palm_width_mm", (-l_.loop.b[0], b[1] - 8.0), (b[0], b[1] - 8.0)),
+            ("proximal_length_mm", b, d),
+            ("distal_length_mm", (tip[0], d[1]), tip),
+            ("jaw gap", (-l_.loop.d0[0] + kin.params.pad_inset_mm, d[1] + 30.0),
+             (d[0] - kin.params.pad_inset_mm, d[1] + 30.0))]
+
+
 def parameter_table() -> list[dict]:
     """Rows for ``gripcad template show`` and the README."""
     return [{"name": i.name, "unit": i.unit, "default": i.default, "bounds": list(i.bounds) if i.bounds else None,
