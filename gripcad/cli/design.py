@@ -260,8 +260,9 @@ def _run_and_write(args, opts, problem, config, x0, executor, run_dir, resume, t
 
     run_dir.mkdir(parents=True, exist_ok=True)
     ck_path = run_dir / ckpt.FILENAME
-    history = hist.History(run_dir / hist.FILENAME,
-                           keep_until_generation=None if resume is None else resume.generation)
+    # keep the history the checkpoint accounts for: nothing if it was taken before the first generation ended
+    keep = None if resume is None else (resume.generation if resume.population is not None else -1)
+    history = hist.History(run_dir / hist.FILENAME, keep_until_generation=keep)
     progress = Progress(config.maxiter, quiet=args.quiet)
     info(f"design: {len(problem.names)} variables x popsize {config.popsize}, {config.maxiter} generations, "
          f"{executor.kind} executor with {executor.workers} worker(s); run folder {run_dir}", quiet=args.quiet)

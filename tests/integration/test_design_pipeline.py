@@ -1,0 +1,108 @@
+"""``gripcad design`` end to end on the real pipeline (template CAD, feasibility, grasps on E1) at a tiny size:
+Ctrl-C then ``--resume`` ends exactly where the uninterrupted run ends, and the run folder holds every output."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from gripcad.cli import main
+from gripcad.optimise import history as hist
+
+TINY = ["--objects", "E1", "--grasps", "4", "--top-k", "1", "--generations", "2", "--popsize", "2",
+        "--workers", "1", "--quiet"]
+
+
+def _signature(run_dir):
+    """What must be identical between the two runs: winner, trajectory and every evaluated candidate."""
+    run = json.loads((run_dir / "run.json").read_text())
+    lines = hist.read(run_dir / hist.FILENAME)
+    evals = sorted((tuple(d["params"].values()), d["objective"], d["reason"]) for d in lines)
+    ck = json.loads((run_dir / "checkpoint.json").read_text())
+    return run["best"]["params"], run["best"]["objective"], run["generations"], evals, ck["population"]
+
+
+@pytest.mark.slow
+@pytest.mark.egad
+def test_interrupt_resume_equals_uninterrupted_and_outputs(tmp_path, egad_dir, capsys, monkeypatch):
+    from gripcad.optimise import cache, candidate
+
+    egad = ["--egad-dir", str(egad_dir)]
+    code_full = main(["design", *TINY, *egad, "--out", str(tmp_path / "a"), "--run-name", "r"])
+    capsys.readouterr()
+    assert code_full in (0, 3)  # 3: honest "no feasible winner" at this tiny size
+    full_dir = tmp_path / "a" / "stl" / "r"
+
+    cache._WORKER_CACHES.clear()  # the second run starts like a fresh process
+    real = candidate.DesignProblem.evaluate
+    calls = {"n": 0}
+
+    def interrupting(self, xq):
+        calls["n"] += 1
+        if calls["n"] == 13:  # in generation 2's trial batch (<= 6 initial + 6 per generation are new)
+            raise KeyboardInterrupt
+        return real(self, xq)
+
+    monkeypatch.setattr(candidate.DesignProblem, "evaluate", interrupting)
+    run_dir = tmp_path / "b" / "stl" / "r"
+    code = main(["design", *TINY, *egad, "--out", str(tmp_path / "b"), "--run-name", "r"])
+    err = capsys.readouterr().err
+    assert code == 130
+    assert f"Resume with: gripcad design --resume {run_dir}" in err
+    assert json.loads((run_dir / "checkpoint.json").read_text())["generation"] == 1
+    assert not (run_dir / "run.json").exists()
+    monkeypatch.setattr(candidate.DesignProblem, "evaluate", real)
+
+    # a resume that contradicts the checkpoint is refused before any work
+    assert main(["design", "--resume", str(run_dir), "--seed", "5", "--quiet"]) == 2
+    assert "checkpoint was made with seed=0" in capsys.readouterr().err
+
+    cache._WORKER_CACHES.clear()
+    assert main(["design", "--resume", str(run_dir), *egad, "--quiet"]) == code_full
+    capsys.readouterr()
+    assert _signature(run_dir) == _signature(full_dir)
+
+    # the run folder
+    names = {p.name for p in run_dir.iterdir()}
+    for f in ("best_params.toml", "constraints.json", "evaluation.json", "history.jsonl", "convergence.png",
+              "run.json", "checkpoint.json"):
+        assert f in names, f
+    from gripcad import params as params_mod
+    from gripcad.templates import load_template
+
+    tpl = load_template("robotiq_like")
+    best = params_mod.load_toml(tpl.Params, run_dir / "best_params.toml")
+    run = json.loads((run_dir / "run.json").read_text())
+    assert tpl.design_vector(best, "symmetric").tolist() == list(run["best"]["params"].values())
+    table = json.loads((run_dir / "evaluation.json").read_text())
+    assert set(table["columns"]) == {"parallel_jaw", "baseline_adaptive", "optimised_adaptive"}
+    opt, base = table["columns"]["optimised_adaptive"], table["columns"]["baseline_adaptive"]
+    assert table["optimised_objective_at_least_baseline"] == (opt["feasible"] and opt["objective"]
+                                                               <= base["objective"])
+    assert sum(run["reasons"].values()) == run["n_evaluated"] == len(hist.read(run_dir / hist.FILENAME))
+    assert (run_dir / "convergence.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    from gripcad.export.stl import check_stl_file
+
+    stls = sorted(run_dir.glob("*.stl"))
+    assert stls, "no parts exported"
+    for p in stls:
+        chk = check_stl_file(p)
+        assert chk.watertight and chk.outward and chk.volume_mm3 > 0, p.name
+
+
+@pytest.mark.egad
+def test_bounds_that_do_not_fit_the_template(tmp_path, egad_dir, capsys):
+    code = main(["design", "--objects", "E1", "--egad-dir", str(egad_dir), "--out", str(tmp_path / "o"),
+                 "--bound", "palm_width_mm=0.1:500", "--quiet"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1
+    assert "does not fit the template: palm_width_mm must stay within" in err[0]
+    code = main(["design", "--objects", "E1", "--egad-dir", str(egad_dir), "--out", str(tmp_path / "o"),
+                 "--bound", "palm_width_mm=60:70", "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2 and "exclude the baseline design" in err
+    code = main(["design", "--objects", "E1", "--egad-dir", str(egad_dir), "--out", str(tmp_path / "o"),
+                 "--bound", "palm_mm=1:2", "--quiet"])
+    assert code == 2 and "not a symmetric design variable" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
