@@ -40,7 +40,9 @@ class FeasibilityConfig:
         1.0, "mm", "max displacement of ANY point of ANY part between two consecutive sampled poses "
         "(see feasibility/motion.py for why this bounds the collisions that can slip through)")
     coarse_samples: int = _f(24, "-", "coarse driver-angle grid used to measure point speeds before refining")
-    n_block_angles: int = _f(4, "-", "proximal-blocked angles sampled for the encompassing (curl) range")
+    n_block_angles: int = _f(
+        3, "-", "proximal-blocked angles sampled for the encompassing (curl) range: fully open, half way and "
+        "where the pads meet; each is swept over the whole curl range at the motion tolerance")
     interference_tol_mm3: float = _f(
         0.5, "mm^3", "intersection volume below this is tessellation noise of touching faces, not interference")
     print_clearance_mm: float = _f(0.3, "mm", "minimum radial pin clearance of a printed joint (REFERENCE 6)")

@@ -40,6 +40,7 @@ CHECKS: tuple[tuple[str, str, FailureReason, str], ...] = (
     ("jaw_closure", "mm", FailureReason.JAWS_CANNOT_CLOSE, "closing_gap_mm"),
 )
 EXPENSIVE = ("self_intersection", "part_clearance", "jaw_closure")
+_VALIDITY_CACHE: dict[str, list[str]] = {}
 
 
 @dataclass
@@ -188,11 +189,16 @@ def evaluate_full(template, params, *, config: FeasibilityConfig | None = None, 
     keys = {n: pr.geometry_hash(m.vertices, m.faces) for n, m in meshes.items()}
     bad = []
     for n, m in meshes.items():
-        mv = mesh_validity(m.vertices, m.faces, part_geometry(m.vertices, m.faces, keys[n]).manifold)
-        probs = mv.problems()
-        solid = build.solids.get(n) if getattr(build, "solids", None) else None
-        if solid is not None and not brep_valid(solid):
-            probs.insert(0, "invalid B-rep")
+        probs = _VALIDITY_CACHE.get(keys[n])
+        if probs is None:
+            # cached per mesh geometry hash: an identical tessellation comes from an identical B-rep
+            probs = mesh_validity(m.vertices, m.faces, part_geometry(m.vertices, m.faces, keys[n]).manifold).problems()
+            solid = build.solids.get(n) if getattr(build, "solids", None) else None
+            if solid is not None and not brep_valid(solid):
+                probs.insert(0, "invalid B-rep")
+            if len(_VALIDITY_CACHE) > 512:
+                _VALIDITY_CACHE.clear()
+            _VALIDITY_CACHE[keys[n]] = probs
         if probs:
             bad.append(f"{n}: {', '.join(probs)}")
     checks.append(_check(cfg, "solid_validity", float(len(bad)),

@@ -18,7 +18,7 @@ from gripcad.feasibility.validity import manifold_of
 
 #: manifold3d volumes are computed at most at this many colliding poses per pair (spread evenly over them, the
 #: first and the last included); the graded measure is the max over them. Bounds the cost of very bad designs.
-MAX_VOLUME_EVALS_PER_PAIR = 6
+MAX_VOLUME_EVALS_PER_PAIR = 4
 
 _GEOM_CACHE: OrderedDict[str, _PartGeometry] = OrderedDict()
 _GEOM_CACHE_SIZE = 128
@@ -87,19 +87,42 @@ def world_aabbs(corners: np.ndarray, poses: np.ndarray) -> tuple[np.ndarray, np.
     return w.min(axis=2), w.max(axis=2)
 
 
-def _box_gap(corners_a, corners_b, Ta, Tb):
-    """Per-axis gap (P, m, 3) between a's local box and b's box corners mapped into a's frame, and whether
-    those corners lie inside a's box (P, m). corners_* : (P, 8, 3); T* : (P, m, 4, 4)."""
+def relative_poses(Ta: np.ndarray, Tb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """b's pose in a's frame: rel_R = Ra^T Rb (..., 3, 3), rel_t = Ra^T (tb - ta) (..., 3). T* : (..., 4, 4)."""
     RaT = np.swapaxes(Ta[..., :3, :3], -1, -2)
-    rel_R = RaT @ Tb[..., :3, :3]  # (P, m, 3, 3) Ra^T Rb
-    rel_t = (RaT @ (Tb[..., :3, 3] - Ta[..., :3, 3])[..., None])[..., 0]  # (P, m, 3) Ra^T (tb - ta)
-    cb = corners_b[:, None] @ np.swapaxes(rel_R, -1, -2) + rel_t[:, :, None, :]  # (P, m, 8, 3)
-    lo_b, hi_b = cb.min(axis=2), cb.max(axis=2)
-    lo_a, hi_a = corners_a.min(axis=1)[:, None, :], corners_a.max(axis=1)[:, None, :]
+    return RaT @ Tb[..., :3, :3], (RaT @ (Tb[..., :3, 3] - Ta[..., :3, 3])[..., None])[..., 0]
+
+
+def relative_step(rel_R: np.ndarray, rel_t: np.ndarray, ctr_b: np.ndarray, half_b: np.ndarray) -> np.ndarray:
+    """Exact max (P, m-1) mm over b's bounding box of how far a point moves in a's frame between poses.
+
+    A point p = c + d of b's box (c its centre, d = (+-h0, +-h1, +-h2) in b's frame) moves by
+    (motion of c) + R (I - Q) d, with Q = R^T R' the rotation by angle th about axis u (b's frame) between the
+    two poses; |(I - Q) d| = 2 sin(th / 2) |d perpendicular to u|, largest at a corner. A pin turning about its
+    own axis thus moves by its radius times the angle, not by its length.
+    rel_R : (P, m, 3, 3); rel_t : (P, m, 3); ctr_b, half_b : (P, 3).
+    """
+    c = (rel_R @ ctr_b[:, None, :, None])[..., 0] + rel_t
+    dc = np.linalg.norm(np.diff(c, axis=1), axis=-1)
+    Q = np.swapaxes(rel_R[:, :-1], -1, -2) @ rel_R[:, 1:]  # (P, m-1, 3, 3)
+    cos = np.clip((np.trace(Q, axis1=-2, axis2=-1) - 1.0) * 0.5, -1.0, 1.0)
+    w = np.stack([Q[..., 2, 1] - Q[..., 1, 2], Q[..., 0, 2] - Q[..., 2, 0], Q[..., 1, 0] - Q[..., 0, 1]], -1)
+    u = w / np.maximum(np.linalg.norm(w, axis=-1, keepdims=True), 1e-300)  # axis (zero-angle: any, unused)
+    signs = np.array([[1, 1, 1], [1, 1, -1], [1, -1, 1], [1, -1, -1]], dtype=np.float64)  # corners up to +-
+    d = signs[None, :, :] * half_b[:, None, :]  # (P, 4, 3)
+    along = np.einsum("pkc,pmc->pmk", d, u)  # (P, m-1, 4)
+    perp = np.sqrt(np.maximum((half_b ** 2).sum(-1)[:, None, None] - along ** 2, 0.0)).max(axis=-1)
+    return dc + 2.0 * np.sin(0.5 * np.arccos(cos)) * perp
+
+
+def _box_gap(lo_a, hi_a, corners_b, rel_R, rel_t):
+    """Per-axis gap (N, 3) between a's local box [lo_a, hi_a] (N, 3) and b's box corners (N, 8, 3) placed by
+    (rel_R (N, 3, 3), rel_t (N, 3)) in a's frame, and whether those corners lie inside a's box (N,)."""
+    cb = corners_b @ np.swapaxes(rel_R, -1, -2) + rel_t[:, None, :]
+    lo_b, hi_b = cb.min(axis=1), cb.max(axis=1)
     gap = np.maximum(lo_a - hi_b, lo_b - hi_a)
-    inside = np.all(lo_b >= lo_a, axis=2) & np.all(hi_b <= hi_a, axis=2)
-    rel_step = np.linalg.norm(np.diff(cb, axis=1), axis=-1).max(axis=2)  # (P, m-1) b's motion seen from a
-    return gap, inside, rel_step
+    inside = np.all(lo_b >= lo_a, axis=1) & np.all(hi_b <= hi_a, axis=1)
+    return gap, inside
 
 
 def thin_by_relative_motion(rel_step: np.ndarray, tol_mm: float) -> np.ndarray:
@@ -186,24 +209,34 @@ class InterferenceEngine:
         ib = np.array([p.b for p in pairs])
         margin = np.where(np.array([p.clearance for p in pairs]), clearance_mm, 0.0)[:, None, None]
         # broad phase 1: bounding spheres (rotation-free, frame-invariant); pairs never within reach drop out
-        ctr_local = 0.5 * (self.corners.min(axis=1) + self.corners.max(axis=1))  # (I, 3)
-        rad = 0.5 * np.linalg.norm(np.ptp(self.corners, axis=1), axis=1)  # (I,)
+        lo_l, hi_l = self.corners.min(axis=1), self.corners.max(axis=1)  # (I, 3) local boxes
+        ctr_local = 0.5 * (lo_l + hi_l)
+        rad = 0.5 * np.linalg.norm(hi_l - lo_l, axis=1)  # (I,)
         ctr = (poses[..., :3, :3] @ ctr_local[:, None, :, None])[..., 0] + poses[..., :3, 3]  # (I, m, 3)
         sph = np.linalg.norm(ctr[ia] - ctr[ib], axis=-1) - rad[ia, None] - rad[ib, None] <= margin[:, :, 0]
         active = np.flatnonzero(np.any(sph, axis=1))
         near = np.zeros(sph.shape, dtype=bool)
         contain = np.zeros(sph.shape, dtype=bool)
         if active.size:
-            # broad phase 2 in each part's OWN frame (tight local boxes, frame-invariant): b's box corners mapped
-            # into a's frame against a's box, and the other way round; a gap > margin on an axis proves separation
-            A, B, mg = ia[active], ib[active], margin[active]
-            g_ab, in_ab, rel_step = _box_gap(self.corners[A], self.corners[B], poses[A], poses[B])
-            g_ba, in_ba, _ = _box_gap(self.corners[B], self.corners[A], poses[B], poses[A])
-            nr = np.all(g_ab <= mg, axis=2) & np.all(g_ba <= mg, axis=2)  # NaN -> False
-            if motion_tol_mm is not None and nr.shape[1] > 1:
-                nr &= thin_by_relative_motion(rel_step, motion_tol_mm)
-            near[active] = nr
-            contain[active] = in_ab | in_ba  # one box inside the other: fcl may miss a mesh in a mesh (fcl #78)
+            A, B = ia[active], ib[active]
+            rel_R, rel_t = relative_poses(poses[A], poses[B])  # (P', m, ...)
+            cand = sph[active]
+            if motion_tol_mm is not None and cand.shape[1] > 1:
+                step = relative_step(rel_R, rel_t, ctr_local[B], 0.5 * (hi_l[B] - lo_l[B]))
+                cand &= thin_by_relative_motion(step, motion_tol_mm)
+            # broad phase 2, only where the spheres meet: b's box in a's OWN frame against a's tight box and
+            # the other way round (frame-invariant); a gap > margin on any axis proves separation
+            pi, ki = np.nonzero(cand)
+            R, t = rel_R[pi, ki], rel_t[pi, ki]
+            Ai, Bi = A[pi], B[pi]
+            mg = margin[active][pi, 0]
+            g_ab, in_ab = _box_gap(lo_l[Ai], hi_l[Ai], self.corners[Bi], R, t)
+            RT = np.swapaxes(R, -1, -2)
+            g_ba, in_ba = _box_gap(lo_l[Bi], hi_l[Bi], self.corners[Ai], RT, -(RT @ t[..., None])[..., 0])
+            ok = np.all(g_ab <= mg, axis=1) & np.all(g_ba <= mg, axis=1)
+            near[active[pi[ok]], ki[ok]] = True
+            # one box inside the other: fcl may miss a mesh inside a mesh (fcl #78), manifold3d decides
+            contain[active[pi[ok]], ki[ok]] = (in_ab | in_ba)[ok]
         req, n_fcl, n_man = fcl.CollisionRequest(), 0, 0
         for p in range(P):
             ks = np.flatnonzero(near[p])

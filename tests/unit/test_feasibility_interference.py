@@ -116,3 +116,32 @@ def test_penalty_zero_iff_pass_and_monotone():
     assert not c.passed and math.isfinite(c.penalty) and c.reason is FailureReason.SELF_INTERSECTION
     assert pen.make_check("part_clearance", math.inf, 0.2, "mm", sense="min",
                           reason=FailureReason.PART_CLEARANCE).passed
+
+
+def test_relative_step_bounds_corner_motion_and_is_exact_for_a_turning_pin():
+    from gripcad.feasibility.interference import relative_poses, relative_step
+
+    rng = np.random.default_rng(2)
+    half = np.array([[1.5, 1.5, 20.0]])  # a pin: 3 x 3 x 40 mm box
+    ctr = np.array([[0.3, -0.2, 1.0]])
+    corners = ctr[0] + np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * half[0]
+
+    def corner_motion(R, t):
+        return np.linalg.norm(corners @ R[0, 1].T + t[0, 1] - (corners @ R[0, 0].T + t[0, 0]), axis=1).max()
+
+    Ta = np.tile(np.eye(4), (1, 2, 1, 1))
+    for _ in range(5):
+        Tb = np.stack([np.stack([_rigid(rng), _rigid(rng)])])
+        Tb[0, 1, :3, 3] = Tb[0, 0, :3, 3] + rng.normal(size=3)
+        Tb[0, 1, :3, :3] = Tb[0, 0, :3, :3] @ trimesh.transformations.rotation_matrix(
+            rng.uniform(0.01, 0.3), rng.normal(size=3))[:3, :3]
+        R, t = relative_poses(Ta, Tb)
+        assert relative_step(R, t, ctr, half)[0, 0] >= corner_motion(R, t) - 1e-9
+    # turning 0.5 rad about its own long axis: every corner moves 2 sin(0.25) * |(1.5, 1.5)|, not the length
+    T0 = np.eye(4)
+    T0[:3, 3] = -ctr[0]
+    T1 = trimesh.transformations.rotation_matrix(0.5, [0, 0, 1]) @ T0
+    R, t = relative_poses(Ta, np.stack([np.stack([T0, T1])]))
+    exact = 2 * np.sin(0.25) * np.hypot(1.5, 1.5)
+    assert relative_step(R, t, ctr, half)[0, 0] == pytest.approx(exact, rel=1e-9)
+    assert corner_motion(R, t) == pytest.approx(exact, rel=1e-9)
