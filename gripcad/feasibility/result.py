@@ -40,6 +40,21 @@ class Check:
                 "reason": self.reason.value}
 
 
+def json_safe(x):
+    """Non-finite floats -> None (JSON has no NaN/inf), numpy scalars -> Python, recursively."""
+    if isinstance(x, dict):
+        return {k: json_safe(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [json_safe(v) for v in x]
+    if isinstance(x, (float, np.floating)):
+        return float(x) if np.isfinite(x) else None
+    if isinstance(x, np.integer):
+        return int(x)
+    if isinstance(x, np.bool_):
+        return bool(x)
+    return x
+
+
 def _num(x: float):
     """JSON-safe float: non-finite values become None (JSON has no inf/nan)."""
     x = float(x)
@@ -127,10 +142,11 @@ class FeasibilityReport:
         return tuple(c for c in self.checks if not c.passed and not c.skipped)
 
     def as_dict(self) -> dict:
-        return {"feasible": self.feasible, "penalty": _num(self.penalty), "reason": self.reason.value,
+        """JSON-safe dict (non-finite numbers become null)."""
+        return json_safe({"feasible": self.feasible, "penalty": _num(self.penalty), "reason": self.reason.value,
                 "message": self.message, "checks": [c.as_dict() for c in self.checks],
                 "timings_s": {k: v for k, v in self.timings_s},
                 "n_poses": dict(self.n_poses), "q_closed_rad": _num(self.q_closed_rad),
                 "jaw_curve": self.jaw_curve.as_dict() if self.jaw_curve is not None else None,
                 "interferences": [i.as_dict() for i in self.interferences],
-                "parts": [p.as_dict() for p in self.parts]}
+                "parts": [p.as_dict() for p in self.parts]})

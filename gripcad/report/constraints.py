@@ -26,6 +26,7 @@ _OK, _BAD, _SKIP, _HIT = "#2e7d32", "#c62828", "#9e9e9e", "#e53935"
 def report_dict(ev, *, template_name: str = "", params=None, config=None) -> dict:
     """The constraints.json document of an ``Evaluation`` (gripcad.feasibility.evaluate.Evaluation)."""
     from gripcad.feasibility.config import FeasibilityConfig, config_as_dict
+    from gripcad.feasibility.result import json_safe
     from gripcad.params import as_dict
 
     rep = ev.report
@@ -34,22 +35,7 @@ def report_dict(ev, *, template_name: str = "", params=None, config=None) -> dic
            "mesh_sha256": ev.mesh_sha256 or None,
            "config": config_as_dict(config or FeasibilityConfig())}
     out.update(rep.as_dict())
-    return _json_safe(out)
-
-
-def _json_safe(x):
-    """Non-finite floats -> None (JSON has no NaN/inf), numpy scalars -> Python, recursively."""
-    if isinstance(x, dict):
-        return {k: _json_safe(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_json_safe(v) for v in x]
-    if isinstance(x, (float, np.floating)):
-        return float(x) if math.isfinite(x) else None
-    if isinstance(x, np.integer):
-        return int(x)
-    if isinstance(x, np.bool_):
-        return bool(x)
-    return x
+    return json_safe(out)
 
 
 # --- pictures ------------------------------------------------------------------------------------------------
