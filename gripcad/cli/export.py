@@ -31,7 +31,8 @@ def add_parser(subparsers):
     p.add_argument("--no-report", action="store_true", help="skip report.html/report.json")
     p.add_argument("--objects", nargs="+", default=None, metavar="OBJ",
                    help="objects whose best grasps the report pictures (default: the run's objects)")
-    p.add_argument("--grasps", type=int, default=64, help="grasps sampled per object for the pictures (default 64)")
+    p.add_argument("--grasps", type=int, default=None,
+                   help="grasps sampled per object for the pictures (default: the run's, else 64)")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     add_object_options(p)
     add_json_flag(p)
@@ -63,14 +64,15 @@ def _resolve(args):
     return template or "robotiq_like", params_file, run_dir, out
 
 
-def _run_objects(run_dir):
-    """The objects of a design run (run.json options), or ()."""
+def _run_options(run_dir) -> dict:
+    """The options of a design run (run.json), or {}."""
     if run_dir is None or not (run_dir / "run.json").is_file():
-        return ()
+        return {}
     try:
-        return tuple(json.loads((run_dir / "run.json").read_text(encoding="utf-8"))["options"]["objects"])
+        opts = json.loads((run_dir / "run.json").read_text(encoding="utf-8"))["options"]
     except (ValueError, KeyError, TypeError):
-        return ()
+        return {}
+    return opts if isinstance(opts, dict) else {}
 
 
 def run(args) -> int:
@@ -85,16 +87,20 @@ def run(args) -> int:
     tpl = load_template(template_name)
     params = P.load_toml(tpl.Params, params_file, tpl.PRESETS["baseline"], aliases=getattr(tpl, "ALIASES", {}))
     config = ExportConfig(bed_mm=tuple(args.bed_mm)) if args.bed_mm else ExportConfig()
-    if args.grasps < 1:
-        raise ExportArgsError(f"--grasps must be >= 1, got {args.grasps}")
-    names = tuple(args.objects) if args.objects else _run_objects(run_dir)
+    run_opts = _run_options(run_dir)
+    n_grasps = args.grasps if args.grasps is not None else int(run_opts.get("grasps", 64))
+    if n_grasps < 1:
+        raise ExportArgsError(f"--grasps must be >= 1, got {n_grasps}")
+    names = tuple(args.objects) if args.objects else tuple(run_opts.get("objects", ()))
     objects, grasp_config = (), None
     if names and not args.no_report:
         from gripcad.grasp.config import GraspConfig
 
         oo = object_options(args)
         objects = tuple(oo.load(n) for n in names)  # before any work: a bad name fails with one line
-        grasp_config = GraspConfig(n_grasps=args.grasps, top_k=min(5, args.grasps))
+        # the run's grasp settings where it has them, so the pictures show the grasps the run scored
+        grasp_config = GraspConfig(n_grasps=n_grasps, top_k=min(int(run_opts.get("top_k", 5)), n_grasps),
+                                   metric=str(run_opts.get("metric", "gravity")), seed=int(run_opts.get("seed", 0)))
     quiet = args.quiet or args.json
     result = export_design(tpl, params, out, config=config, run_dir=run_dir, robot=not args.no_robot,
                            step=not args.no_step, report=not args.no_report, objects=objects,

@@ -418,7 +418,7 @@ _SECTIONS = (
 _CSS = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}
 table{border-collapse:collapse;margin:0.5em 0;font-size:90%}td,th{border:1px solid #bbb;padding:3px 6px;
 text-align:left;vertical-align:top}th{background:#eee}figure{display:inline-block;margin:0.5em}
-img{max-width:520px}.missing{background:#fff4e0;border-left:4px solid #e90;padding:0.5em 1em}"""
+img{max-width:100%}.missing{background:#fff4e0;border-left:4px solid #e90;padding:0.5em 1em}"""
 
 
 def _html(title, tables, figures, missing) -> str:
