@@ -137,8 +137,13 @@ def read_stl(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray, np.ndarra
     if len(data) != 84 + 50 * count:
         raise ValueError(f"{path}: binary STL size {len(data)} does not match {count} triangles")
     rec = np.frombuffer(data, _RECORD, count, 84)
-    corners = rec["corners"].reshape(-1, 3).astype(np.float64)
-    vertices, inverse = np.unique(corners, axis=0, return_inverse=True)
+    corners = np.ascontiguousarray(rec["corners"].reshape(-1, 3))  # float32, as stored
+    # exact equality of the stored bits: unique over 12-byte keys (much faster than unique(axis=0)).
+    # -0.0 and 0.0 differ in bits; normalise them first so a slicer-equal corner is one vertex.
+    corners = corners + np.float32(0.0)
+    keys = corners.view(np.dtype((np.void, 12))).ravel()
+    _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
+    vertices = corners[first].astype(np.float64)
     return vertices, inverse.reshape(-1, 3).astype(np.int64), rec["normal"].astype(np.float64)
 
 
