@@ -63,6 +63,20 @@ def test_interrupt_resume_equals_uninterrupted_and_outputs(tmp_path, egad_dir, c
     capsys.readouterr()
     assert _signature(run_dir) == _signature(full_dir)
 
+    # the same run on a Dask cluster (LocalCluster on 127.0.0.1, via --scheduler) ends in the same place
+    distributed = pytest.importorskip("distributed")
+    cache._WORKER_CACHES.clear()
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, protocol="tcp",
+                                  host="127.0.0.1", dashboard_address=None) as cluster:
+        i = TINY.index("--workers")
+        tiny_dask = TINY[:i] + TINY[i + 2:]
+        code = main(["design", *tiny_dask, *egad, "--out", str(tmp_path / "c"), "--run-name", "r",
+                     "--scheduler", cluster.scheduler_address])
+    capsys.readouterr()
+    assert code == code_full
+    assert _signature(tmp_path / "c" / "stl" / "r") == _signature(full_dir)
+    assert json.loads((tmp_path / "c" / "stl" / "r" / "run.json").read_text())["executor"]["kind"] == "dask"
+
     # the run folder
     names = {p.name for p in run_dir.iterdir()}
     for f in ("best_params.toml", "constraints.json", "evaluation.json", "history.jsonl", "convergence.png",
