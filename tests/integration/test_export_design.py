@@ -208,3 +208,44 @@ def test_print_orientation_is_invariant_under_rigid_transforms(design):
             ext = p.max(0) - p.min(0)
             assert ext[2] == pytest.approx(ext0[2], abs=1e-5), s.name
             assert sorted(ext[:2]) == pytest.approx(sorted(ext0[:2]), abs=1e-3), s.name
+
+
+def _prusa_info(path) -> list[dict]:
+    """PrusaSlicer's own reading of a model file (``--info``): one dict per object instance it loaded."""
+    import shutil
+    import subprocess
+
+    exe = shutil.which("prusa-slicer")
+    assert exe, "prusa-slicer is not installed (.ci/apt-packages lists it)"
+    out = subprocess.run([exe, "--info", str(path)], capture_output=True, text=True, timeout=300, check=True).stdout
+    blocks, cur = [], None
+    for line in out.splitlines():
+        if line.startswith("[") and line.endswith("]"):
+            cur = {}
+            blocks.append(cur)
+        elif cur is not None and "=" in line:
+            k, v = (s.strip() for s in line.split("=", 1))
+            cur[k] = v
+    return blocks
+
+
+def test_prusaslicer_opens_plate_and_stls(exported, design):
+    """A real slicer (Debian's PrusaSlicer) reads the 3MF plate: every copy, manifold, on the bed, in mm."""
+    from gripcad.export.threemf import check_3mf
+
+    out, _ = exported
+    _, _, build, meshes, _ = design
+    chk = check_3mf(out / "print" / "plate.3mf")
+    info = _prusa_info(out / "print" / "plate.3mf")
+    assert len(info) == chk.n_items
+    want = sorted(meshes[chk.object_names[k]].volume_mm3 for k in chk.item_object_index)
+    assert sorted(float(b["volume"]) for b in info) == pytest.approx(want, rel=1e-4)  # mm, not inches
+    for b in info:
+        assert b["manifold"] == "yes"
+        assert float(b["min_z"]) == pytest.approx(0.0, abs=1e-4)
+        assert float(b["min_x"]) >= -1e-3 and float(b["max_x"]) <= 250.0 + 1e-3
+        assert float(b["min_y"]) >= -1e-3 and float(b["max_y"]) <= 210.0 + 1e-3
+    for s in build.parts:
+        if s.printed:
+            (b,) = _prusa_info(out / "print" / f"{s.name}_x{s.quantity}.stl")
+            assert b["manifold"] == "yes" and float(b["volume"]) == pytest.approx(meshes[s.name].volume_mm3, rel=1e-4)
