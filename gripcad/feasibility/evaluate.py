@@ -307,6 +307,7 @@ def _pairs(instances, joints, pad_part: str, *, cross_finger: bool, rigid: np.nd
     from gripcad.feasibility.interference import PairSpec
 
     idx = {ins.name: k for k, ins in enumerate(instances)}
+    pins = {joint_members(j)[2] for j in joints} - {None}
     jointed = set(touching or ())
     for j in joints:
         members = [m for m in joint_members(j) if m is not None and m in idx]
@@ -328,7 +329,11 @@ def _pairs(instances, joints, pad_part: str, *, cross_finger: bool, rigid: np.nd
                 continue
             pad = ia.part == pad_part and ib.part == pad_part
             touching_ok = frozenset((ia.name, ib.name)) in jointed or pad
-            out.append(PairSpec(a, b, clearance=not touching_ok))
+            if ia.name in pins and frozenset((ia.name, ib.name)) in jointed:
+                out.append(PairSpec(b, a, clearance=False, b_is_pin=True))  # a dowel pin in its joint member
+            else:
+                out.append(PairSpec(a, b, clearance=not touching_ok,
+                                    b_is_pin=ib.name in pins and frozenset((ia.name, ib.name)) in jointed))
             is_pad.append(pad)
     return tuple(out), np.array(is_pad, dtype=bool)
 

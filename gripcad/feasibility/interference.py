@@ -57,11 +57,17 @@ def part_geometry(vertices: np.ndarray, faces: np.ndarray, key: str | None = Non
 
 @dataclass(frozen=True)
 class PairSpec:
-    """A pair of instance indices to test; ``clearance`` True for pairs that must never come close."""
+    """A pair of instance indices to test; ``clearance`` True for pairs that must never come close.
+
+    ``b_is_pin``: b is a dowel pin (a body of revolution about its longest box axis) riding in a; its spin
+    about that axis does not change the space it occupies, so only the motion of its axis counts when the
+    poses of this pair are thinned (a pin turning in its hole is tested once, not at every few degrees).
+    """
 
     a: int
     b: int
     clearance: bool
+    b_is_pin: bool = False
 
 
 @dataclass(frozen=True)
@@ -133,13 +139,14 @@ def thin_by_relative_motion(rel_step: np.ndarray, tol_mm: float) -> np.ndarray:
     By the triangle inequality every skipped state is within ``tol_mm`` relative motion of a kept one, which
     is the same guarantee the global sampling gives (feasibility/motion.py). A pin turning in its hole or a
     link locked while the other curls barely moves relative to its partner, so most of its poses drop out.
+    The last pose is kept too unless the pair did not move at all since the pose before it.
     """
     step = np.where(np.isfinite(rel_step), rel_step, tol_mm)
     cum = np.concatenate([np.zeros((step.shape[0], 1)), np.cumsum(step, axis=1)], axis=1)
     bucket = np.floor(cum / tol_mm)
     keep = np.ones(cum.shape, dtype=bool)
     keep[:, 1:] = bucket[:, 1:] != bucket[:, :-1]
-    keep[:, -1] = True
+    keep[:, -1] = cum[:, -1] - cum[:, -2] > 0 if cum.shape[1] > 1 else True  # last pose, unless it did not move
     return keep
 
 
@@ -161,10 +168,24 @@ class InterferenceEngine:
         geo = {p: part_geometry(*parts[p], key=keys.get(p)) for p in set(self.parts)}
         self._geo = [geo[p] for p in self.parts]
         self._objs = [fcl.CollisionObject(g.bvh, fcl.Transform()) for g in self._geo]
+        self._at: list = [None] * len(self._objs)  # (id(poses), k) each fcl object is placed at
         self.corners = np.stack([g.corners for g in self._geo])  # (I, 8, 3)
 
     def _set(self, i: int, T: np.ndarray) -> None:
         self._objs[i].setTransform(self._fcl.Transform(T[:3, :3], T[:3, 3]))
+        self._at[i] = None
+
+    def _place(self, i: int, k: int, poses: np.ndarray) -> None:
+        """Put instance i at pose k of ``poses`` unless it is there already (one fcl.Transform per change)."""
+        if self._at[i] != (id(poses), k):
+            self._objs[i].setTransform(self._fcl.Transform(poses[i, k, :3, :3], poses[i, k, :3, 3]))
+            self._at[i] = (id(poses), k)
+
+    def _distance_placed(self, i: int, j: int) -> tuple[float, np.ndarray]:
+        fcl = self._fcl
+        res = fcl.DistanceResult()
+        d = fcl.distance(self._objs[i], self._objs[j], fcl.DistanceRequest(enable_nearest_points=True), res)
+        return float(d), 0.5 * (np.asarray(res.nearest_points[0]) + np.asarray(res.nearest_points[1]))
 
     def intersection(self, i: int, j: int, Ti: np.ndarray, Tj: np.ndarray) -> tuple[float, np.ndarray]:
         """(volume mm^3, centre (3,) mm of the overlap's bounding box) of instances i, j at poses Ti, Tj."""
@@ -179,13 +200,9 @@ class InterferenceEngine:
 
     def distance(self, i: int, j: int, Ti: np.ndarray, Tj: np.ndarray) -> tuple[float, np.ndarray]:
         """(min distance mm, midpoint (3,) of the closest points) of two instances at poses Ti, Tj."""
-        fcl = self._fcl
         self._set(i, Ti)
         self._set(j, Tj)
-        res = fcl.DistanceResult()
-        d = fcl.distance(self._objs[i], self._objs[j], fcl.DistanceRequest(enable_nearest_points=True), res)
-        p = 0.5 * (np.asarray(res.nearest_points[0]) + np.asarray(res.nearest_points[1]))
-        return float(d), p
+        return self._distance_placed(i, j)
 
     def sweep(self, poses: np.ndarray, pairs: tuple[PairSpec, ...], *, clearance_mm: float,
               volume_tol_mm3: float, motion_tol_mm: float | None = None) -> SweepResult:
@@ -194,7 +211,9 @@ class InterferenceEngine:
         poses : (I, m, 4, 4) transforms part frame -> gripper frame for every instance (rows of ``self.names``);
         a pose with NaN entries is skipped (state not reachable). ``clearance_mm``: margin within which the
         ``clearance`` pairs get an fcl distance query. ``motion_tol_mm``: when given, each pair is tested only
-        at the poses :func:`thin_by_relative_motion` keeps.
+        at the poses :func:`thin_by_relative_motion` keeps, and after a distance d a clearance pair skips the
+        poses it cannot reach within d - clearance_mm of relative motion (they are certainly clear, so the
+        pass/fail of both checks is unchanged; ``min_clearance_mm`` is the min over the poses queried).
         """
         fcl = self._fcl
         P = len(pairs)
@@ -217,13 +236,22 @@ class InterferenceEngine:
         active = np.flatnonzero(np.any(sph, axis=1))
         near = np.zeros(sph.shape, dtype=bool)
         contain = np.zeros(sph.shape, dtype=bool)
+        # cumulative relative motion (mm) along the poses; +inf after an unreachable state (no skipping across)
+        cum = np.full(sph.shape, np.inf)
+        cum[:, 0] = 0.0
         if active.size:
             A, B = ia[active], ib[active]
             rel_R, rel_t = relative_poses(poses[A], poses[B])  # (P', m, ...)
             cand = sph[active]
             if motion_tol_mm is not None and cand.shape[1] > 1:
-                step = relative_step(rel_R, rel_t, ctr_local[B], 0.5 * (hi_l[B] - lo_l[B]))
+                half = 0.5 * (hi_l[B] - lo_l[B])
+                pin = np.array([pairs[k].b_is_pin for k in active])
+                if np.any(pin):  # a pin counts as its axis segment: zero its two short half-extents
+                    axis_only = np.where(half == half.max(axis=1, keepdims=True), half, 0.0)
+                    half = np.where(pin[:, None], axis_only, half)
+                step = relative_step(rel_R, rel_t, ctr_local[B], half)
                 cand &= thin_by_relative_motion(step, motion_tol_mm)
+                cum[active, 1:] = np.cumsum(np.where(np.isfinite(step), step, np.inf), axis=1)
             # broad phase 2, only where the spheres meet: b's box in a's OWN frame against a's tight box and
             # the other way round (frame-invariant); a gap > margin on any axis proves separation
             pi, ki = np.nonzero(cand)
@@ -238,26 +266,35 @@ class InterferenceEngine:
             # one box inside the other: fcl may miss a mesh inside a mesh (fcl #78), manifold3d decides
             contain[active[pi[ok]], ki[ok]] = (in_ab | in_ba)[ok]
         req, n_fcl, n_man = fcl.CollisionRequest(), 0, 0
+        self._at = [None] * len(self._objs)  # placements are per sweep (ids of dead arrays can be reused)
         for p in range(P):
             ks = np.flatnonzero(near[p])
             if ks.size == 0:
                 continue
             i, j = int(ia[p]), int(ib[p])
             hits = []
+            clear = pairs[p].clearance
+            free_until = -np.inf  # Lipschitz skip: distance d at cum c => free while cum < c + d - margin
             for k in ks:
-                Ti, Tj = poses[i, k], poses[j, k]
-                self._set(i, Ti)
-                self._set(j, Tj)
+                if cum[p, k] < free_until:
+                    continue
+                self._place(i, k, poses)
+                self._place(j, k, poses)
                 n_fcl += 1
-                if fcl.collide(self._objs[i], self._objs[j], req, fcl.CollisionResult()) > 0 or contain[p, k]:
-                    hits.append(k)
-                elif pairs[p].clearance:
-                    d, pt = self.distance(i, j, Ti, Tj)
-                    n_fcl += 1
+                if clear:
+                    # one distance query answers both: 0 means touching or overlapping (manifold3d decides)
+                    d, pt = self._distance_placed(i, j)
+                    if d <= 0.0 or contain[p, k]:
+                        hits.append(k)
+                        continue
                     if d < min_clear[p]:
                         min_clear[p] = d
                         if max_vol[p] == 0.0:
                             where[p], worst[p] = pt, k
+                    if np.isfinite(cum[p, k]):
+                        free_until = cum[p, k] + d - clearance_mm
+                elif fcl.collide(self._objs[i], self._objs[j], req, fcl.CollisionResult()) > 0 or contain[p, k]:
+                    hits.append(k)
             if not hits:
                 continue
             # a frame-invariant choice: evenly spread over the colliding poses, first and last included
