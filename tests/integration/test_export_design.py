@@ -249,3 +249,19 @@ def test_prusaslicer_opens_plate_and_stls(exported, design):
         if s.printed:
             (b,) = _prusa_info(out / "print" / f"{s.name}_x{s.quantity}.stl")
             assert b["manifold"] == "yes" and float(b["volume"]) == pytest.approx(meshes[s.name].volume_mm3, rel=1e-4)
+
+
+def test_exported_robot_files_load(exported):
+    """The robot descriptions written by the export itself (print meshes) load in MuJoCo and yourdfpy."""
+    import mujoco
+    import yourdfpy
+
+    out, doc = exported
+    m = mujoco.MjModel.from_xml_path(str(out / "robot" / "robotiq_like.xml"))
+    d = mujoco.MjData(m)
+    mujoco.mj_step(m, d, nstep=50)
+    assert np.all(np.isfinite(d.qpos)) and all(int(w.number) == 0 for w in d.warning)
+    u = yourdfpy.URDF.load(str(out / "robot" / "robotiq_like.urdf"), load_meshes=True)
+    assert u.validate() and len(u.scene.geometry) > 0
+    for f in ("robot/baxter_left_fragment.urdf", "robot/baxter_right_fragment.urdf", "robot/meshes/pad.stl"):
+        assert f in doc["files"]
