@@ -79,6 +79,26 @@ def _fmt_params(found) -> str:
     return ", ".join(f"{n} = {val(v, u)}" for n, v, u in found)
 
 
+#: ISO 273 medium-series clearance holes [mm] -> metric screw size M [mm].
+ISO273_MEDIUM = {3.4: 3, 4.5: 4, 5.5: 5, 6.6: 6, 9.0: 8, 11.0: 10, 13.5: 12}
+#: Standard screw lengths [mm] (ISO 4762 preferred series).
+SCREW_LENGTHS_MM = (6, 8, 10, 12, 16, 20, 25, 30, 35, 40, 45, 50, 55, 60)
+
+
+def metric_from_clearance(hole_mm: float) -> float | None:
+    """The metric screw an ISO 273 medium clearance hole is for (within 0.05 mm), else None."""
+    for d, m in ISO273_MEDIUM.items():
+        if abs(hole_mm - d) <= 0.05:
+            return float(m)
+    return None
+
+
+def screw_length_mm(plate_mm: float, size_mm: float) -> float:
+    """Shortest standard length through ``plate_mm`` with 1.5 x d of thread engagement beyond it."""
+    need = plate_mm + 1.5 * size_mm
+    return float(next((L for L in SCREW_LENGTHS_MM if L >= need), SCREW_LENGTHS_MM[-1]))
+
+
 def pin_spec(extents_mm: Sequence[float], material: str) -> str:
     """Describe a cylindrical pin from its bounding-box extents (3,) mm: the two closest are the diameter."""
     e = np.sort(np.asarray(extents_mm, dtype=np.float64))
@@ -141,7 +161,14 @@ def build_bom(parts: Sequence, volumes_mm3: Mapping[str, float], params=None, *,
     bolts = _hardware_params(params, ("bolt",))
     if bolts:
         count = next((int(v) for n, v, _ in bolts if "count" in n or n.endswith("_n")), 4)
-        lines.append(BomLine("Baxter adapter bolts", count, "hardware", "steel", _fmt_params(bolts)))
+        hole = next((float(v) for n, v, _ in bolts if "hole" in n), None)
+        size = metric_from_clearance(hole) if hole is not None else None
+        plate = float(getattr(params, "adapter_thickness_mm", 0.0) or 0.0)
+        spec = _fmt_params(bolts)
+        if size is not None:
+            length = screw_length_mm(plate, size)
+            spec = f"M{size:g} x {length:g} socket head cap screw, " + spec
+        lines.append(BomLine("Baxter adapter bolts", count, "hardware", "steel", spec))
     else:
         lines.append(BomLine("Baxter adapter bolts", DEFAULT_ADAPTER_BOLTS[0], "hardware", "steel",
                              DEFAULT_ADAPTER_BOLTS[1]))

@@ -27,6 +27,8 @@ class P:
     pin_diameter_mm: float = param(3.0, unit="mm", bounds=(1.0, 8.0))
     adapter_bolt_count: int = param(4, unit="-")
     adapter_bolt_diameter_mm: float = param(5.0, unit="mm")
+    adapter_bolt_hole_mm: float = param(6.6, unit="mm")
+    adapter_thickness_mm: float = param(8.0, unit="mm")
     palm_width_mm: float = param(25.0, unit="mm")
 
 
@@ -45,6 +47,8 @@ def test_masses_and_filament_follow_density_and_diameter():
     assert by["MG996R"].quantity == 1
     assert by["Baxter adapter bolts"].quantity == 4
     assert "adapter_bolt_diameter_mm = 5 mm" in by["Baxter adapter bolts"].spec
+    # 6.6 mm is the ISO 273 medium clearance of M6; 8 mm plate + 9 mm engagement -> M6 x 20
+    assert by["Baxter adapter bolts"].spec.startswith("M6 x 20 socket head cap screw")
     assert "palm_width" not in bom_markdown(bom)
     # 2.85 mm filament, denser material: both scale exactly
     bom2 = build_bom(PARTS, VOLS, P(), config=ExportConfig(filament_diameter_mm=2.85, pla_density_g_cm3=2.48))
@@ -60,6 +64,14 @@ def test_csv_and_markdown_carry_every_line():
     md = bom_markdown(bom)
     assert md.count("\n| ") == len(bom.lines) + 1
     assert "ISO 9409-1-50-4-M6" in md  # default bolts stated as an assumption when params have none
+
+
+def test_metric_sizes_from_clearance_holes():
+    from gripcad.export.bom import metric_from_clearance, screw_length_mm
+
+    assert metric_from_clearance(4.5) == 4 and metric_from_clearance(9.0) == 8
+    assert metric_from_clearance(7.0) is None
+    assert screw_length_mm(8.0, 6) == 20 and screw_length_mm(2.0, 3) == 8
 
 
 def test_pin_spec_reads_discs_and_rods():
