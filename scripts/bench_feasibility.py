@@ -93,7 +93,7 @@ def main(argv=None) -> int:
     m0 = mesh_parts(b0)
     ev0 = evaluate_full(tpl, cands[0], build=b0, meshes=m0, full=True)
 
-    build_s, check_s, stages, feasible = [], [], {}, 0
+    build_s, check_s, check_cpu, stages, feasible = [], [], [], {}, 0
     for p in cands:
         t = time.perf_counter()
         b = tpl.build(p)
@@ -101,9 +101,10 @@ def main(argv=None) -> int:
             continue
         m = mesh_parts(b)
         build_s.append(time.perf_counter() - t)
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         ev = evaluate_full(tpl, p, build=b, meshes=m, full=True)
         check_s.append(time.perf_counter() - t)
+        check_cpu.append(time.process_time() - c)
         feasible += ev.report.feasible
         for k, v in ev.report.timings_s:
             stages.setdefault(k, []).append(v)
@@ -130,10 +131,13 @@ def main(argv=None) -> int:
     eng_pp = eng / pp
     print(f"\ninterference per pair-pose: engine {eng_pp * 1e6:.2f} us, naive fcl (BVH per pose) "
           f"{naive * 1e6:.1f} us ({naive / eng_pp:.0f}x), manifold-only {man * 1e6:.1f} us ({man / eng_pp:.0f}x)")
-    print(f"checks per candidate: median {med * 1e3:.1f} ms (target <= 100 ms); baseline fully cached "
+    cpu = statistics.median(check_cpu)
+    print(f"checks per candidate: median {med * 1e3:.1f} ms wall, {cpu * 1e3:.1f} ms CPU (the machine is shared; "
+          f"CPU time is the less load-dependent figure) (target <= 100 ms); baseline fully cached "
           f"{warm_baseline * 1e3:.1f} ms; build+tessellate median {statistics.median(build_s) * 1e3:.1f} ms")
     print(json.dumps({
-        "checks_median_ms": round(med * 1e3, 2), "checks_cached_baseline_ms": round(warm_baseline * 1e3, 2),
+        "checks_median_ms": round(med * 1e3, 2), "checks_median_cpu_ms": round(cpu * 1e3, 2),
+        "checks_cached_baseline_ms": round(warm_baseline * 1e3, 2),
         "build_mesh_median_ms": round(statistics.median(build_s) * 1e3, 2), "n_candidates": len(check_s),
         "n_feasible": int(feasible), "split_ms": {k: round(v * 1e3, 2) for k, v in split.items()},
         "engine_us_per_pair_pose": round(eng_pp * 1e6, 3), "naive_fcl_ratio": round(naive / eng_pp, 1),

@@ -71,10 +71,13 @@ def manifold_of(vertices: np.ndarray, faces: np.ndarray):
 
 def mesh_validity(vertices: np.ndarray, faces: np.ndarray, manifold=None) -> MeshValidity:
     """Validity of one part mesh. ``manifold``: an already built manifold3d object of it (else built here)."""
-    watertight, oriented = edge_topology(faces)
     vol = signed_volume(np.asarray(vertices, dtype=np.float64), faces)
     m = manifold if manifold is not None else manifold_of(vertices, faces)
     status = m.status().name
+    if status == "NoError":
+        # manifold3d accepts only closed, consistently oriented 2-manifolds: the edge census would agree
+        return MeshValidity(True, True, vol > 0.0, status, vol)
+    watertight, oriented = edge_topology(faces)  # say what is wrong
     return MeshValidity(watertight, oriented, vol > 0.0, status, vol)
 
 

@@ -91,3 +91,11 @@ def test_bed_overshoot():
     b.apply_transform(T)
     ff = pr.flat_face(b.vertices, b.faces)
     assert ff.footprint_mm[0] == pytest.approx(240.0, abs=1e-6)
+
+
+def test_manifold_acceptance_agrees_with_the_edge_census():
+    b = trimesh.creation.box((10.0, 10.0, 10.0))
+    for faces in (b.faces, b.faces[:-1], np.vstack([b.faces, b.faces[:1]])):
+        census = va.edge_topology(faces)
+        accepted = va.manifold_of(b.vertices, faces).status().name == "NoError"
+        assert accepted == (census == (True, True))
