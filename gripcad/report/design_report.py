@@ -196,9 +196,11 @@ def collect(run_dir=None, *, template=None, params=None, feasibility=None, bom=N
         if feasibility is None:
             for name in ("constraints.json", "feasibility.json"):
                 feas = _read_json(rd / name, notes)
-                if feas is not None:
-                    feasibility = feas.get("checks")
+                if isinstance(feas, dict) and isinstance(feas.get("checks"), list):
+                    feasibility = [c for c in feas["checks"] if isinstance(c, dict)]
                     break
+                if feas is not None:
+                    notes.append(f"{name} has no list of checks")
         if bom is None:
             bom = _read_json(rd / "bom.json", notes)
     rows = None
@@ -219,6 +221,8 @@ def collect(run_dir=None, *, template=None, params=None, feasibility=None, bom=N
                 except (OSError, ValueError) as exc:
                     notes.append(f"{name} could not be read ({exc})")
                 break
+    if evaluation is not None and normalise_evaluation(evaluation) is None:
+        notes.append("evaluation.json has an unknown layout (expected 'columns' or 'designs')")
     evaluation = normalise_evaluation(evaluation)
     if evaluation is None and export_scores:
         evaluation = {"designs": {"optimised": {"objects": {o: {"best": v["best"], "top_k": v["top_k"]}
@@ -244,8 +248,10 @@ _EVAL_COLUMNS = {"parallel_jaw": "parallel_jaw", "baseline_adaptive": "baseline"
 def normalise_evaluation(ev):
     """``{"designs": {design: {"objects": {name: {"best", "top_k"}}}}}`` from ``design``'s evaluation.json
     (``columns`` -> ``{best: {obj: Q}, top_k: {obj: Q}}``), or ``ev`` unchanged if it already has that form."""
-    if not isinstance(ev, dict) or "columns" not in ev:
-        return ev
+    if not isinstance(ev, dict):
+        return None
+    if not isinstance(ev.get("columns"), dict):
+        return ev if isinstance(ev.get("designs"), dict) else None
     designs = {}
     for col, short in _EVAL_COLUMNS.items():
         c = ev["columns"].get(col) or {}
@@ -317,12 +323,7 @@ def _score(evaluation, design, obj, key):
         return None
 
 
-def build(data: ReportData) -> tuple[str, dict]:
-    """(html, json document) of the report."""
-    missing: list[str] = list(data.notes)
-    tables: dict[str, dict] = {}
-    figures: list[tuple[str, Picture]] = []  # (section id, picture)
-
+def _sec_params(data, tables, figures, missing):
     if data.params is not None:
         base = data.baseline_params or {}
         tables["params"] = _table(("parameter", "value", "baseline", "unit", "meaning"),
@@ -333,18 +334,27 @@ def build(data: ReportData) -> tuple[str, dict]:
         figures += [("params", p) for p in data.design_pictures]
     else:
         missing.append("design pictures: the template could not be built here")
-    if data.constraints is not None:
-        tables["constraints"] = _table(
-            ("check", "value", "limit", "unit", "margin", "passed", "skipped", "penalty", "detail"),
-            [(c.get("name"), c.get("value"), c.get("limit"), c.get("unit"), c.get("margin"), c.get("passed"),
-              c.get("skipped"), c.get("penalty"), c.get("detail")) for c in data.constraints])
-        figures += [("constraints", p) for p in data.constraint_pictures]
-    else:
-        missing.append("constraint table: no feasibility report (feasibility.json) available")
-    if data.jaw_gap is not None:
-        figures.append(("kinematics", Picture("Jaw gap (parallel mode) vs driver angle", jaw_gap_png(*data.jaw_gap))))
-    else:
+
+
+def _sec_constraints(data, tables, figures, missing):
+    if data.constraints is None:
+        missing.append("constraint table: no feasibility report (constraints.json) available")
+        return
+    tables["constraints"] = _table(
+        ("check", "value", "limit", "unit", "margin", "passed", "skipped", "penalty", "detail"),
+        [(c.get("name"), c.get("value"), c.get("limit"), c.get("unit"), c.get("margin"), c.get("passed"),
+          c.get("skipped"), c.get("penalty"), c.get("detail")) for c in data.constraints])
+    figures += [("constraints", p) for p in data.constraint_pictures]
+
+
+def _sec_kinematics(data, tables, figures, missing):
+    if data.jaw_gap is None:
         missing.append("jaw-gap curve: kinematics not available")
+        return
+    figures.append(("kinematics", Picture("Jaw gap (parallel mode) vs driver angle", jaw_gap_png(*data.jaw_gap))))
+
+
+def _sec_table1(data, tables, figures, missing):
     ev = data.evaluation
     objs = sorted({o for d in DESIGNS for o in ((ev or {}).get("designs", {}).get(d, {}) or {}).get("objects", {})})
     objs = objs or sorted(PAPER_TABLE_I)
@@ -357,24 +367,35 @@ def build(data: ReportData) -> tuple[str, dict]:
                                "paper: parallel jaw", "paper: baseline", "paper: optimised"), rows)
     if ev is None:
         missing.append("Table I for this run: no evaluation.json (paper values shown for reference)")
+
+
+def _sec_grasps(data, tables, figures, missing):
     if data.grasp_pictures:
         figures += [("grasps", p) for p in data.grasp_pictures]
     else:
-        missing.append("best-grasp pictures: no grasp contacts in the evaluation")
-    if data.history:
-        figures.append(("optimiser", Picture("Differential evolution convergence", convergence_png(data.history))))
-        figures.append(("optimiser", Picture("Failure reasons of all evaluated candidates",
-                                             failures_png(data.history))))
-        counts = Counter(h.get("reason", "none") for h in data.history)
-        tables["failures"] = _table(("reason", "candidates"), sorted(counts.items(), key=lambda kv: -kv[1]))
-    else:
+        missing.append("best-grasp pictures: no objects scored at export (gripcad export --objects ...)")
+
+
+def _sec_optimiser(data, tables, figures, missing):
+    if not data.history:
         missing.append("DE convergence and failure histogram: no history.jsonl")
-    if data.bom is not None:
-        tables["bom"] = _table(("item", "quantity", "kind", "material", "spec", "mass_g", "filament_m"),
-                               [(ln["item"], ln["quantity"], ln["kind"], ln["material"], ln["spec"], ln["mass_g"],
-                                 ln["filament_m"]) for ln in data.bom["lines"]])
-    else:
+        return
+    figures.append(("optimiser", Picture("Differential evolution convergence", convergence_png(data.history))))
+    figures.append(("optimiser", Picture("Failure reasons of all evaluated candidates", failures_png(data.history))))
+    counts = Counter(h.get("reason", "none") for h in data.history)
+    tables["failures"] = _table(("reason", "candidates"), sorted(counts.items(), key=lambda kv: -kv[1]))
+
+
+def _sec_bom(data, tables, figures, missing):
+    if data.bom is None:
         missing.append("BOM: no export data")
+        return
+    tables["bom"] = _table(("item", "quantity", "kind", "material", "spec", "mass_g", "filament_m"),
+                           [(ln["item"], ln["quantity"], ln["kind"], ln["material"], ln["spec"], ln["mass_g"],
+                             ln["filament_m"]) for ln in data.bom["lines"]])
+
+
+def _sec_repro(data, tables, figures, missing):
     run = dict(data.run or {})
     if isinstance(run.get("command"), list):
         import shlex
@@ -393,6 +414,31 @@ def build(data: ReportData) -> tuple[str, dict]:
     tables["reproducibility"] = _table(("key", "value"), [
         (k, json.dumps(run[k], sort_keys=True) if isinstance(run[k], (dict, list)) else run[k])
         for k in repro_keys if k in run])
+
+
+_BUILDERS = (("params", _sec_params), ("constraints", _sec_constraints), ("jaw-gap curve", _sec_kinematics),
+             ("Table I", _sec_table1), ("best grasps", _sec_grasps), ("optimiser", _sec_optimiser),
+             ("BOM", _sec_bom), ("reproducibility", _sec_repro))
+
+
+def build(data: ReportData) -> tuple[str, dict]:
+    """(html, json document) of the report. A section whose data is malformed is left out and named in
+    ``missing`` with the reason; the rest of the report still renders."""
+    missing: list[str] = list(data.notes)
+    tables: dict[str, dict] = {}
+    figures: list[tuple[str, Picture]] = []  # (section id, picture)
+    for label, fn in _BUILDERS:
+        t: dict[str, dict] = {}
+        f: list = []
+        m: list[str] = []
+        try:
+            fn(data, t, f, m)
+        except Exception as exc:  # noqa: BLE001 - the report must render with whatever data is usable
+            missing.append(f"{label}: could not be rendered from the run data ({type(exc).__name__}: {exc})")
+            continue
+        tables.update(t)
+        figures += f
+        missing += m
     doc = {
         "title": data.title,
         "generated_utc": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),

@@ -32,3 +32,23 @@ def test_corrupt_run_files_become_notes_not_crashes(tmp_path):
     assert any("params.toml could not be read" in m for m in doc["missing"])
     assert doc["tables"]["failures"]["rows"] == [["none", 1]]
     assert len(doc["figures"]) == 2
+
+
+def test_malformed_run_data_drops_only_the_broken_sections(tmp_path):
+    rd = tmp_path / "run"
+    rd.mkdir()
+    (rd / "run.json").write_text('["not", "an", "object"]')
+    (rd / "history.jsonl").write_text('{"index": 0}\n{"generation": 1}\n')  # lines without objective/feasible
+    (rd / "evaluation.json").write_text('{"columns": [1, 2, 3]}')
+    (rd / "constraints.json").write_text('{"checks": "all fine"}')
+    (rd / "bom.json").write_text('{"lines": [{"item": "x"}]}')
+    (rd / "params.toml").write_text('palm_width_mm = 21.5\n')
+    html_path, json_path = write_report(collect(rd), tmp_path / "out")
+    doc = json.loads(json_path.read_text())
+    text = " | ".join(doc["missing"])
+    assert "constraints.json has no list of checks" in text
+    assert "optimiser: could not be rendered" in text and "BOM: could not be rendered" in text
+    assert "evaluation.json has an unknown layout" in text and "reproducibility: could not be rendered" in text
+    assert doc["tables"]["params"]["rows"] == [["palm_width_mm", 21.5, None, "", ""]]  # the usable part stays
+    assert set(doc["tables"]) == {"params", "table1"}  # Table I falls back to the paper's values
+    assert "could not be rendered" in html_path.read_text()
