@@ -30,6 +30,9 @@ def add_parser(subparsers):
     p.add_argument("--out", default="gripcad-check", metavar="DIR",
                    help="folder for constraints.json and constraints.html (default ./gripcad-check)")
     p.add_argument("--fidelity", default="optimiser", help="tessellation fidelity: optimiser (default) or print")
+    p.add_argument("--limits", default=None, metavar="FILE",
+                   help="TOML file overriding check limits (keys of gripcad.feasibility.config.FeasibilityConfig, "
+                        "e.g. min_wall_mm = 1.6, bed_mm = [220, 220, 250])")
     p.add_argument("--no-html", action="store_true", help="write constraints.json only (no pictures)")
     add_json_flag(p)
     return p
@@ -52,6 +55,27 @@ def _load(args):
     return tpl, params, label
 
 
+def _limits(path):
+    """FeasibilityConfig from a TOML file (one-line UserError for every problem)."""
+    import tomllib
+    from pathlib import Path
+
+    from gripcad.feasibility.config import FeasibilityConfig, config_from_mapping
+
+    if path is None:
+        return FeasibilityConfig()
+    try:
+        data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise CheckError(f"limits file not found: {path}") from None
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise CheckError(f"cannot read limits file {path}: {exc}") from None
+    try:
+        return config_from_mapping(data)
+    except (TypeError, ValueError) as exc:
+        raise CheckError(f"limits file {path}: {exc}") from None
+
+
 def summary(rep, label: str) -> str:
     """One screen: a line per check, the verdict last."""
     lines = [f"gripcad check: {label}"]
@@ -70,24 +94,26 @@ def run(args) -> int:
     if args.fidelity not in TESSELLATION:
         raise CheckError(f"--fidelity must be one of {', '.join(sorted(TESSELLATION))}, got '{args.fidelity}'")
     tpl, params, label = _load(args)
+    cfg = _limits(args.limits)
     from gripcad.feasibility import evaluate_full
     from gripcad.report import constraints as report
 
     info(f"checking {tpl.NAME} ({label}) at {args.fidelity} fidelity ...", quiet=args.json)
-    ev = evaluate_full(tpl, params, full=True, fidelity=args.fidelity)
+    ev = evaluate_full(tpl, params, config=cfg, full=True, fidelity=args.fidelity)
     if args.no_html:
         from pathlib import Path
 
         from gripcad import atomic
 
-        doc = report.report_dict(ev, template_name=tpl.NAME, params=params)
+        doc = report.report_dict(ev, template_name=tpl.NAME, params=params, config=cfg)
         paths = [Path(args.out) / "constraints.json"]
         atomic.write_json(paths[0], doc)
     else:
-        paths = list(report.write_report(args.out, ev, template_name=tpl.NAME, params=params))
+        paths = list(report.write_report(args.out, ev, template_name=tpl.NAME, params=params, config=cfg))
         doc = None
     if args.json:
-        print_json(doc if doc is not None else report.report_dict(ev, template_name=tpl.NAME, params=params))
+        print_json(doc if doc is not None else report.report_dict(ev, template_name=tpl.NAME, params=params,
+                                                                  config=cfg))
     else:
         print(summary(ev.report, f"{tpl.NAME}, {label}"))
         sys.stdout.flush()

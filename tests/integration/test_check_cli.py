@@ -96,3 +96,17 @@ def test_failure_mid_write_leaves_no_partial_report(tmp_path, monkeypatch, capsy
     monkeypatch.setattr(constraints, "pictures", boom)
     assert main(["check", "--out", str(out2)]) == 1
     assert not out2.exists() or list(out2.iterdir()) == []
+
+
+def test_limits_file_sets_the_bed_and_bad_limits_are_user_errors(tmp_path, capsys):
+    limits = tmp_path / "limits.toml"
+    limits.write_text("bed_mm = [80.0, 80.0, 80.0]\n")
+    out = tmp_path / "rep"
+    assert main(["check", "--limits", str(limits), "--out", str(out), "--no-html", "--json"]) == 3
+    doc = json.loads(capsys.readouterr().out)
+    bed = next(c for c in doc["checks"] if c["name"] == "bed_fit")
+    assert bed["passed"] is False and bed["violation"] > 0 and doc["config"]["bed_mm"]["value"] == [80.0] * 3
+    assert sorted(p.name for p in out.iterdir()) == ["constraints.json"]
+    limits.write_text("min_wal_mm = 1.0\n")
+    assert main(["check", "--limits", str(limits), "--out", str(tmp_path / "x")]) == 2
+    assert "unknown feasibility setting 'min_wal_mm'" in capsys.readouterr().err
