@@ -3,7 +3,7 @@ robot and reviewer files (``gripcad export`` and ``gripcad design`` both call it
 
 Layout of ``out_dir``::
 
-    print/<part>_x<qty>.stl   binary STL per printed part, mm, largest flat face at z = 0, centred
+    print/<part>_x<qty>.stl   binary STL per printed part, mm, largest flat face at z = 0, bed centre
     print/plate.3mf           every printed copy on one bed, mm, named objects
     step/<part>.step          each part in its own frame; step/assembly.step at the open pose
     bom.md, bom.csv, bom.json
@@ -122,7 +122,9 @@ def export_design(template, params, out_dir, *, config: ExportConfig = DEFAULT, 
             if face is None:
                 warnings.append(f"{spec.name}: no flat face of at least {config.min_flat_area_mm2:g} mm^2; "
                                 "exported on its lowest point (needs supports)")
-            v = _apply(T, m.vertices)
+            # print orientation centres the footprint on x = y = 0; the STL goes to the bed centre (slicers with a
+            # corner origin show it centred; those that re-centre on import are unaffected)
+            v = _apply(T, m.vertices) + [config.bed_mm[0] / 2, config.bed_mm[1] / 2, 0.0]
             path = stage / "print" / f"{spec.name}_x{int(spec.quantity)}.stl"
             stl.write_stl(path, v, m.faces, header=f"gripcad {getattr(template, 'NAME', '')} {spec.name}, mm")
             chk = stl.check_stl_file(path, config)

@@ -61,7 +61,7 @@ def test_one_valid_stl_per_printed_part(exported, design):
         v, _, _ = read_stl(path)
         lo, hi = v.min(0), v.max(0)
         assert lo[2] == pytest.approx(0.0, abs=1e-4)  # on the bed
-        assert np.allclose((lo[:2] + hi[:2]) / 2, 0.0, atol=1e-4)  # centred
+        assert np.allclose((lo[:2] + hi[:2]) / 2, [125.0, 105.0], atol=1e-4)  # centred on the 250 x 210 bed
         assert doc["stl"][s.name]["flat_face_mm2"] >= 20.0
         # lies on its largest supporting flat face: the triangles at z = 0 add up to that face's area
         m = trimesh.load(path, file_type="stl")
