@@ -9,13 +9,21 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 
+def _feasibility_bed() -> tuple[float, float]:
+    from gripcad.feasibility.config import FeasibilityConfig
+
+    bx, by, _ = FeasibilityConfig().bed_mm
+    return (float(bx), float(by))
+
+
 @dataclass(frozen=True)
 class ExportConfig:
     """Tunable export settings. Lengths mm, angles rad, densities g/cm^3."""
 
     # Print tessellation tolerances live with the other fidelities in gripcad.cad.TESSELLATION["print"].
-    #: Bed size [mm] (x, y). 250 x 210 is a Prusa MK3/MK4 bed, the smallest common "full size" bed.
-    bed_mm: tuple[float, float] = field(default=(250.0, 210.0), metadata={"unit": "mm"})
+    #: Bed size [mm] (x, y): the feasibility engine's bed (FeasibilityConfig.bed_mm, a 250 x 210 Prusa MK3/MK4
+    #: bed), so the plate is laid out on the bed the bed_fit check used.
+    bed_mm: tuple[float, float] = field(default_factory=lambda: _feasibility_bed(), metadata={"unit": "mm"})
     #: Gap between parts on the bed [mm]: 5 mm keeps brims (3-4 mm) from merging.
     part_spacing_mm: float = field(default=5.0, metadata={"unit": "mm", "bounds": (0.0, 50.0)})
     #: PLA density [g/cm^3] (common datasheet value 1.24).
