@@ -27,9 +27,9 @@ Semantics (decided by the lead):
   from the object costs one SDF lookup per instance.
 * Angles live on a grid of ``q_step_rad`` (0.25 deg default). Steps are sized by distance: with ``d`` a lower
   bound of the clearance of the finger and ``L`` the largest speed (mm/rad) of any vertex of its moving parts,
-  the next step is ``floor((d - tol) / (L dq))`` grid steps (>= 1); after a step that lands in contact, a
-  bisection over the grid finds the first contact index. The answer is exact to one grid step (0.25 deg), up to
-  the probe spacing.
+  the next step is ``floor((d - tol) / (L dq))`` grid steps (>= ``min_step_grid``, 1 deg); after a step that
+  lands in contact, a bisection over the grid finds the first contact index. The answer is exact to one grid
+  step (0.25 deg), up to the probe spacing.
 """
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ ROLE_CODES = {"ground": 0, "drive": 1, "proximal": 2, "distal": 3}
 # finger outcome codes
 F_MISSED, F_PINCH, F_ENCOMPASS, F_BLOCKED = 0, 1, 2, 3
 FINGER_MODES = ("missed", "pinch", "encompassing", "blocked")
-_CLUSTER_MM = 8.0
+_CLUSTER_MM = 5.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -154,14 +154,10 @@ def _box_corners(v: np.ndarray) -> np.ndarray:
 
 def _speed(tables: np.ndarray, verts: np.ndarray, dq: float) -> float:
     """Max |dx/dq| (mm/rad) of verts (v, 3) over consecutive poses (rows, n, 3, 4) along the state axis."""
-    best = 0.0
-    for row in tables:
-        x = np.einsum("nij,vj->nvi", row[:, :3, :3], verts) + row[:, None, :3, 3]
-        d = np.linalg.norm(np.diff(x, axis=0), axis=-1)
-        d = d[np.isfinite(d)]
-        if d.size:
-            best = max(best, float(d.max()))
-    return best / dq
+    x = tables[..., :3, :3] @ verts.T + tables[..., :3, 3:4]          # (rows, n, 3, v)
+    d = np.linalg.norm(np.diff(x, axis=1), axis=2)
+    d = d[np.isfinite(d)]
+    return float(d.max()) / dq if d.size else 0.0
 
 
 def build_model(kin, part_meshes: dict, config) -> ClosingModel:
@@ -266,6 +262,7 @@ class ClosingResult:
     j_spring: np.ndarray
     j_driver: np.ndarray
     dq: float
+    n_states: int = 0  # finger states probed (a cost measure)
 
     @property
     def q_spring_rad(self) -> np.ndarray:
@@ -292,26 +289,31 @@ def open_clearance(model: ClosingModel, sdf, poses: np.ndarray, stop_below_mm: f
 
 
 def standoff(model: ClosingModel, sdf, poses: np.ndarray, allowed_mm: float, max_mm: float) -> np.ndarray:
-    """Smallest retreat (mm) along -z of each pose (n, 4, 4) at which the open gripper is no deeper than
-    ``allowed_mm`` (found by stepping back by the current penetration depth, >= 0.25 mm per step); inf when
-    more than ``max_mm`` would be needed. 0 where the palm can touch the point."""
+    """Retreat (mm) along -z of each pose (n, 4, 4) at which the open gripper is no deeper than ``allowed_mm``:
+    0 where the palm can touch the point, inf when still penetrating at ``max_mm``, else the boundary found by
+    bisection on [0, max_mm] to 0.25 mm (the first clear standoff when clearance grows with the retreat)."""
     out = np.empty(len(poses))
     _standoff(*_kernel_args(model, sdf), model.p0, np.ascontiguousarray(poses[:, :3, :]), -float(allowed_mm),
               float(max_mm), out)
     return out
 
 
-def close(model: ClosingModel, sdf, poses: np.ndarray, tol_mm: float) -> ClosingResult:
-    """Close every finger of every sample. poses : (n, 4, 4) gripper -> object frame (mm)."""
+def close(model: ClosingModel, sdf, poses: np.ndarray, tol_mm: float, min_step_grid: int = 4) -> ClosingResult:
+    """Close every finger of every sample. poses : (n, 4, 4) gripper -> object frame (mm).
+
+    ``min_step_grid``: smallest march step in grid steps (4 x 0.25 deg = 1 deg, the paper's step); a step that
+    lands in contact (or penetration) is refined by bisection to the grid, so the answer keeps the grid's
+    resolution. A feature thinner than one step's motion (< ~2 mm at the fingertip) could be stepped over."""
     n = len(poses)
     nf = len(model.fingers)
     mode = np.zeros((n, nf), dtype=np.int64)
     js = np.zeros((n, nf), dtype=np.int64)
     jd = np.zeros((n, nf), dtype=np.int64)
+    counter = np.zeros(1, dtype=np.int64)
     _close_all(*_kernel_args(model, sdf), model.role, model.finger, model.p1, model.p2, model.speed1,
                model.speed2, model.dq, model.j_max, model.k_max, np.ascontiguousarray(poses[:, :3, :]),
-               float(tol_mm), mode, js, jd)
-    return ClosingResult(mode, js, jd, model.dq)
+               float(tol_mm), mode, js, jd, counter, max(1, int(min_step_grid)))
+    return ClosingResult(mode, js, jd, model.dq, int(counter[0]))
 
 
 # ---------------------------------------------------------------------------------------------- numba kernels
@@ -371,43 +373,70 @@ def _open_clearance(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, p0, poses, s
 
 
 @nb.njit(cache=True)
+def _open_min(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, p0, pose, delta, stop, m, t):
+    """Open-gripper clearance (lower bound, exact below stop) with the pose retreated by delta along -z."""
+    for r in range(3):
+        for c in range(3):
+            t[r, c] = pose[r, c]
+        t[r, 3] = pose[r, 3] - delta * pose[r, 2]
+    best = 1e30
+    for i in range(p0.shape[0]):
+        _compose(t, p0[i], m)
+        d = _inst_clearance(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, i, m, stop)
+        if d < best:
+            best = d
+            if best < stop:
+                return best
+    return best
+
+
+@nb.njit(cache=True)
 def _standoff(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, p0, poses, stop, max_mm, out):
     m = np.empty((3, 4))
     t = np.empty((3, 4))
     for s in range(poses.shape[0]):
-        t[:, :] = poses[s]
-        delta = 0.0
-        while True:
-            best = 1e30
-            for i in range(p0.shape[0]):
-                _compose(t, p0[i], m)
-                d = _inst_clearance(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, i, m, stop)
-                if d < best:
-                    best = d
-                    if best < stop:
-                        break
-            if best >= stop:
-                out[s] = delta
-                break
-            delta += max(stop - best, 0.25)
-            if delta > max_mm:
-                out[s] = np.inf
-                break
-            for r in range(3):
-                t[r, 3] = poses[s, r, 3] - delta * poses[s, r, 2]
+        pose = poses[s]
+        if _open_min(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, p0, pose, 0.0, stop, m, t) >= stop:
+            out[s] = 0.0
+            continue
+        if _open_min(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, p0, pose, max_mm, stop, m, t) < stop:
+            out[s] = np.inf
+            continue
+        lo = 0.0
+        hi = max_mm
+        while hi - lo > 0.25:  # bisection to 0.25 mm
+            mid = 0.5 * (lo + hi)
+            if _open_min(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, p0, pose, mid, stop, m, t) >= stop:
+                hi = mid
+            else:
+                lo = mid
+        out[s] = hi
 
 
 @nb.njit(cache=True)
 def _probe_state(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, f, tab, speed, pose, tol,
-                 skip_proximal, m, flags):
-    """Clearance-based step (in grid steps, 0 = contact) at one state; flags[role] set for touching roles."""
+                 skip_proximal, m, flags, j, dq, last_d, last_j):
+    """Clearance-based step (rad, 0 = contact) at grid state j; flags[role] set for touching roles.
+
+    An instance whose clearance at an earlier state ``last_j`` minus its largest motion since (speed * |dj| dq)
+    is still above tol is not looked at: that difference is a true lower bound of its clearance now."""
     flags[:] = False
     step = 1e30
     for i in range(role.shape[0]):
         if finger[i] != f or role[i] == 0 or (skip_proximal and role[i] == 2):
             continue
+        if last_j[i] >= 0:
+            lb = last_d[i] - speed[i] * abs(j - last_j[i]) * dq
+            if lb > tol:
+                if step > 0.0:
+                    st = (lb - tol) / speed[i]
+                    if st < step:
+                        step = st
+                continue
         _compose(pose, tab[i], m)
         d = _inst_clearance(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, i, m, tol)
+        last_d[i] = d
+        last_j[i] = j
         if d <= tol:
             flags[role[i]] = True
             step = 0.0
@@ -420,21 +449,24 @@ def _probe_state(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, f
 
 @nb.njit(cache=True)
 def _march(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, f, table, speed, dq, jmax, pose, tol,
-           skip_proximal, m, flags):
+           skip_proximal, m, flags, counter, min_adv):
     """First contact index along a pose table (n_inst, jmax+1.., 3, 4); returns (index, hit)."""
     j = 0
     prev = -1
+    last_d = np.empty(role.shape[0])
+    last_j = np.full(role.shape[0], -1, dtype=np.int64)
     while True:
+        counter[0] += 1
         st = _probe_state(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, f, table[:, j], speed,
-                          pose, tol, skip_proximal, m, flags)
+                          pose, tol, skip_proximal, m, flags, j, dq, last_d, last_j)
         if st == 0.0:
             break
         if j >= jmax:
             return jmax, False
         prev = j
         adv = int(st / dq)
-        if adv < 1:
-            adv = 1
+        if adv < min_adv:
+            adv = min_adv
         j = min(j + adv, jmax)
     # bisection between prev (free) and j (contact)
     if prev >= 0:
@@ -442,21 +474,23 @@ def _march(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, f, tabl
         hi = j
         while hi - lo > 1:
             mid = (lo + hi) // 2
+            counter[0] += 1
             st = _probe_state(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, f, table[:, mid],
-                              speed, pose, tol, skip_proximal, m, flags)
+                              speed, pose, tol, skip_proximal, m, flags, mid, dq, last_d, last_j)
             if st == 0.0:
                 hi = mid
             else:
                 lo = mid
         j = hi
+        counter[0] += 1
         _probe_state(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, f, table[:, j], speed, pose,
-                     tol, skip_proximal, m, flags)
+                     tol, skip_proximal, m, flags, j, dq, last_d, last_j)
     return j, True
 
 
 @nb.njit(cache=True)
 def _close_all(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, p1, p2, speed1, speed2, dq, j_max,
-               k_max, poses, tol, mode, js, jd):
+               k_max, poses, tol, mode, js, jd, counter, min_adv):
     m = np.empty((3, 4))
     flags = np.zeros(4, dtype=np.bool_)
     nf = j_max.shape[0]
@@ -464,7 +498,7 @@ def _close_all(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, p1,
         pose = poses[s]
         for f in range(nf):
             j, hit = _march(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, f, p1, speed1, dq,
-                            j_max[f], pose, tol, False, m, flags)
+                            j_max[f], pose, tol, False, m, flags, counter, min_adv)
             js[s, f] = j
             jd[s, f] = j
             if not hit:
@@ -482,5 +516,5 @@ def _close_all(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, p1,
             if kmax <= 0:
                 continue
             k, hit2 = _march(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, f, p2[:, j], speed2, dq,
-                             kmax, pose, tol, True, m, flags)
+                             kmax, pose, tol, True, m, flags, counter, min_adv)
             jd[s, f] = j + k  # a distal or drive contact (or the curl limit) stops it; it stays encompassing

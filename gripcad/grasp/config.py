@@ -22,7 +22,7 @@ class GraspConfig:
 
     n_grasps: int = param(500, unit="-", bounds=(1, 100000), doc="valid (non-penetrating) samples per object")
     seed: int = param(0, unit="-", bounds=(0, 2**31 - 1), doc="per-object sample stream seed (common random numbers)")
-    max_attempts_factor: int = param(8, unit="-", bounds=(1, 1000),
+    max_attempts_factor: int = param(16, unit="-", bounds=(1, 1000),
                                      doc="draw at most this many x n_grasps samples before giving up")
     top_k: int = param(5, unit="-", bounds=(1, 1000), doc="Q = mean of the best k grasp scores (+ the best)")
     metric: str = param("gravity", unit="-", doc="'gravity' (N, lower better) or 'ferrari-canny' (higher better)")
@@ -32,8 +32,13 @@ class GraspConfig:
     mass_kg: float | None = param(None, unit="kg", doc="object mass; None = the GraspObject's mass_kg")
     torque_scale_mm: float | None = param(None, unit="mm",
                                           doc="Ferrari-Canny torque scale; None = object's max radius from COM")
-    contact_tol_mm: float = param(0.5, unit="mm", bounds=(0.01, 5.0),
-                                  doc="a part point within this distance of the object surface is in contact")
+    contact_tol_mm: float = param(0.25, unit="mm", bounds=(0.01, 5.0),
+                                  doc="a link stops when a probe point is this close to the object (the SDF grid "
+                                      "is accurate to ~0.15 mm near the surface)")
+    patch_tol_mm: float = param(1.5, unit="mm", bounds=(0.01, 10.0),
+                                doc="probe points this close to the object at the final state form the contact "
+                                    "patch: the pad's compliance under the grip force (printed pads conform by "
+                                    "1-2 mm); a link touching at one corner otherwise gives one point")
     open_penetration_mm: float = param(0.5, unit="mm", bounds=(0.0, 10.0),
                                        doc="an open gripper deeper than this inside the object is a discarded sample")
     approach: str = param("retract", unit="-",
@@ -43,6 +48,8 @@ class GraspConfig:
                                    doc="'retract': discard a sample needing a larger standoff")
     q_step_rad: float = param(0.0044, unit="rad", bounds=(1e-4, 0.1),
                               doc="closing angle grid (0.25 deg); the answer is exact to one grid step")
+    min_step_grid: int = param(4, unit="-", bounds=(1, 64),
+                               doc="smallest closing step in grid steps (4 = 1 deg), refined by bisection")
     point_spacing_mm: float = param(2.0, unit="mm", bounds=(0.2, 20.0),
                                     doc="spacing of the surface samples that probe each part")
     sdf_spacing_mm: float = param(1.0, unit="mm", bounds=(0.2, 10.0), doc="object SDF grid spacing")

@@ -142,8 +142,8 @@ def close_object(model, obj, config: GraspConfig) -> Closed:
     else:
         idx, drawn = select_samples(model, grid, poses_all, config.n_grasps, config.open_penetration_mm)
         poses = poses_all[idx]
-    res = closing.close(model, grid, poses, config.contact_tol_mm)
-    con = contacts.collect(model, grid, poses, res, tol_mm=config.contact_tol_mm,
+    res = closing.close(model, grid, poses, config.contact_tol_mm, config.min_step_grid)
+    con = contacts.collect(model, grid, poses, res, tol_mm=config.patch_tol_mm,
                            max_per_link=config.max_points_per_link, include_palm=config.include_palm)
     fm = res.finger_mode
     ok = np.all((fm == closing.F_PINCH) | (fm == closing.F_ENCOMPASS), axis=1)
