@@ -205,7 +205,7 @@ def export_design(template, params, out_dir, *, config: ExportConfig = DEFAULT, 
         if check_feasibility:
             log("re-checking feasibility on the print solids")
             feas, feasible, feas_dict, msg, constraint_pics = _print_feasibility(template, params, build, meshes,
-                                                                                 pictures=report)
+                                                                                 pictures=report, config=config)
             if msg:
                 warnings.append(msg)
             lap("feasibility")
@@ -270,15 +270,19 @@ def _move_into(stage: Path, out_dir: Path) -> None:
         os.replace(src, dst)
 
 
-def _print_feasibility(template, params, build, meshes, *, pictures: bool):
-    """Re-run every feasibility check on the print-fidelity solids.
+def _print_feasibility(template, params, build, meshes, *, pictures: bool, config: ExportConfig):
+    """Re-run every feasibility check on the print-fidelity solids, on the export's bed.
 
     -> (report, feasible, report dict, warning, constraint pictures (Picture, ...))."""
+    import dataclasses
+
     try:
-        from gripcad.feasibility import evaluate_full
+        from gripcad.feasibility import FeasibilityConfig, evaluate_full
     except ImportError:
         return None, None, None, "feasibility engine not available: print solids not re-checked", ()
-    ev = evaluate_full(template, params, full=True, fidelity="print", build=build, meshes=meshes)
+    fc = FeasibilityConfig()
+    fc = dataclasses.replace(fc, bed_mm=(float(config.bed_mm[0]), float(config.bed_mm[1]), fc.bed_mm[2]))
+    ev = evaluate_full(template, params, config=fc, full=True, fidelity="print", build=build, meshes=meshes)
     rep = ev.report
     failed = [c.name for c in rep.checks if not c.passed and not c.skipped]
     msg = "" if rep.feasible else f"print solids FAIL feasibility: {', '.join(failed) or rep.reason.value}"
