@@ -286,6 +286,8 @@ class InterferenceEngine:
                     d, pt = self._distance_placed(i, j)
                     if d <= 0.0 or contain[p, k]:
                         hits.append(k)
+                        if worst[p] < 0:  # where they touch, until a volume says where they overlap
+                            where[p], worst[p] = pt, k
                         continue
                     if d < min_clear[p]:
                         min_clear[p] = d
