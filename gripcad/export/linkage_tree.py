@@ -111,9 +111,9 @@ def build_tree(kin) -> LinkageTree:
         members.setdefault(_link_key(i), []).append(i)
     root = next(k for k, v in members.items() if v[0].finger is None)
 
-    def rep(key):  # representative instance: the one named after its link, else the first
+    def rep(key):  # representative instance: the one named after its link ("right.driver"), else the first
         v = members[key]
-        return next((i for i in v if i.name.endswith(v[0].link) and i.part == v[0].link), v[0])
+        return next((i for i in v if i.name.split(".")[-1] == i.link), v[0])
 
     def pose(key, which=par):
         return which[rep(key).name]

@@ -12,7 +12,8 @@ from gripcad.export.config import DEFAULT, ExportConfig
 
 
 def pad_boxes(tree, meshes, pad_part: str = "pad") -> dict:
-    """instance -> (centre (3,), half extents (3,), inner-face normal (3,)) in its link frame [mm].
+    """instance -> (centre (3,), half extents (3,), inner-face normal (3,)) in its link frame [mm], for every
+    instance of the part ``pad_part`` or its per-side variants ``<pad_part>_<side>``.
 
     The inner face is the box face whose normal, in the gripper frame at q = 0, points most towards the
     gripper's mid-plane x = 0 (towards the other finger).
@@ -20,7 +21,8 @@ def pad_boxes(tree, meshes, pad_part: str = "pad") -> dict:
     out = {}
     for lk in tree.links:
         for inst, part, T in lk.instances:
-            if part != pad_part or part not in meshes:
+            # "pad", or a per-side variant "pad_left" / "pad_right" (asymmetric designs)
+            if not (part == pad_part or part.startswith(pad_part + "_")) or part not in meshes:
                 continue
             v = meshes[part].vertices @ T[:3, :3].T + T[:3, 3]
             lo, hi = v.min(0), v.max(0)

@@ -126,3 +126,35 @@ def test_mjcf_loads_steps_and_closes_like_the_kinematics(robot):
     mujoco.mj_step(m, data, nstep=n1s)
     curl = data.joint("right_driver_joint").qpos[0] - data.joint("right_spring_link_joint").qpos[0]
     assert curl > 0.2 and curl <= kin.curl_limit_rad + 0.01
+
+
+def test_asymmetric_design_urdf_and_mjcf_follow_its_kinematics(tmp_path):
+    """Left and right fingers of different lengths (per-side parts): both descriptions follow the template."""
+    import dataclasses
+
+    import mujoco
+    import yourdfpy
+
+    from gripcad import cad
+    from gripcad.export.robot import write_all
+    from gripcad.templates import load_template
+
+    tpl = load_template("robotiq_like")
+    p = dataclasses.replace(tpl.PRESETS["baseline"], proximal_left_mm=50.0, distal_right_mm=48.0)
+    kin = tpl.kinematics(p)
+    b = tpl.build(p, fidelity="optimiser")
+    write_all(tpl, p, kin, b, cad.mesh_parts(b, "optimiser"), tmp_path)
+    u = yourdfpy.URDF.load(str(tmp_path / "robotiq_like.urdf"), load_meshes=False)
+    for q in (0.2, 0.5):
+        u.update_cfg({"right_driver_joint": q})
+        poses = kin.assembly_poses(np.array([q]))
+        for finger in ("left", "right"):
+            T = u.get_transform(frame_to=f"{finger}_follower", frame_from="base")
+            assert np.allclose(T[:3, 3], poses[f"{finger}.pin_d"][0, :3, 3] * 1e-3, atol=1e-7)
+    m = mujoco.MjModel.from_xml_path(str(tmp_path / "robotiq_like.xml"))
+    d = mujoco.MjData(m)
+    d.ctrl[0] = 0.5
+    mujoco.mj_step(m, d, nstep=1000)
+    gap = (d.site("right_pad_face").xpos[0] - d.site("left_pad_face").xpos[0]) * 1e3
+    assert gap == pytest.approx(kin.jaw_gap_mm(np.array([0.5]))[0], abs=2.0)
+    assert all(int(w.number) == 0 for w in d.warning)
