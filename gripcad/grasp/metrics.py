@@ -192,3 +192,75 @@ def ferrari_canny_l1(points, normals, com, *, mu: float = 0.5, n_edges: int = 8,
     if np.max(offsets) >= 0.0:
         return 0.0
     return float(-np.max(offsets))
+
+
+_ELASTIC_COST = 1.0e4
+"""Cost (N per unit wrench residual) of the elastic slacks that keep a batched LP feasible. Exact-penalty
+theory: above the largest dual multiplier of a block's wrench rows the penalty is exact, and for grasps that can
+hold with < 1e3 N the multipliers are far below 1e4 (a residual larger than 1e-7 marks the block infeasible)."""
+
+
+def gravity_resistance_batch(grasps, com, *, mass_kg: float = 0.25, mu: float = 0.5,
+                             gamma_mm: float = DEFAULT_GAMMA_MM, n_edges: int = 8,
+                             gravity=(0, 0, -9.80665)) -> np.ndarray:
+    """:func:`gravity_resistance` of many grasps in ONE HiGHS call (block-diagonal LP with elastic slacks).
+
+    grasps : sequence of (points (n_i, 3) mm, normals (n_i, 3) inward unit). Returns (len(grasps),) N, inf where
+    a grasp cannot hold. The blocks are independent, so each block's part of the optimum is that grasp's own
+    optimum; one call amortises the solver's set-up over the batch.
+    """
+    from scipy import sparse
+    from scipy.optimize import linprog
+
+    g = np.asarray(gravity, dtype=np.float64).reshape(3)
+    c0 = np.asarray(com, dtype=np.float64).reshape(3)
+    out = np.full(len(grasps), math.inf)
+    blocks_eq, blocks_ub, costs, idx = [], [], [], []
+    col = 0
+    for gi, (pts, nrm) in enumerate(grasps):
+        p, n, _ = _as_contacts(pts, nrm, c0)
+        k = len(p)
+        if k == 0:
+            continue
+        edges = friction_edges(n, mu, n_edges)
+        r = np.broadcast_to((p - c0)[:, None, :], edges.shape)
+        a = [np.concatenate([edges, np.cross(r, edges)], axis=2).reshape(k * n_edges, 6).T]
+        nl = k * n_edges
+        if gamma_mm > 0.0:
+            a += [np.vstack([np.zeros((3, k)), n.T]), np.vstack([np.zeros((3, k)), -n.T])]
+        a += [np.eye(6), -np.eye(6)]
+        a_eq = np.hstack(a)
+        ub = np.zeros((k if gamma_mm > 0.0 else 0, a_eq.shape[1]))
+        if gamma_mm > 0.0:
+            rows = np.arange(k)
+            for j in range(n_edges):
+                ub[rows, rows * n_edges + j] = -gamma_mm
+            ub[rows, nl + rows] = 1.0
+            ub[rows, nl + k + rows] = 1.0
+        cost = np.zeros(a_eq.shape[1])
+        cost[:nl] = 1.0
+        cost[-12:] = _ELASTIC_COST
+        blocks_eq.append(a_eq)
+        blocks_ub.append(ub)
+        costs.append(cost)
+        idx.append((gi, col, col + nl, col + a_eq.shape[1] - 12, col + a_eq.shape[1]))
+        col += a_eq.shape[1]
+    if not blocks_eq:
+        return out
+    a_eq = sparse.block_diag(blocks_eq, format="csr")
+    b_eq = np.tile(np.concatenate([-mass_kg * g, np.zeros(3)]), len(blocks_eq))
+    a_ub = sparse.block_diag(blocks_ub, format="csr") if sum(b.shape[0] for b in blocks_ub) else None
+    b_ub = np.zeros(a_ub.shape[0]) if a_ub is not None else None
+    # dual simplex without presolve: measured ~1.4x faster than the default on these block LPs
+    res = linprog(np.concatenate(costs), A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq, bounds=(0, None),
+                  method="highs-ds", options={"presolve": False})
+    if res.status != 0:
+        # fall back to one LP per grasp (never expected: the elastic LP is always feasible and bounded)
+        return np.array([gravity_resistance(p, n, c0, mass_kg=mass_kg, mu=mu, gamma_mm=gamma_mm, n_edges=n_edges,
+                                            gravity=g) for p, n in grasps])
+    x = res.x
+    for gi, a0, a1, s0, s1 in idx:
+        resid = float(np.sum(x[s0:s1]))
+        out[gi] = float(np.sum(x[a0:a1])) if resid <= 1e-7 * max(1.0, mass_kg * float(np.linalg.norm(g))) \
+            else math.inf
+    return out

@@ -175,19 +175,23 @@ def score_grasps(closed: Closed, obj, config: GraspConfig) -> tuple[np.ndarray, 
     lb_sorted = np.sort(lb, kind="stable")
     best: list[float] = []
     n_lp = 0
-    for s, bound in zip(order, lb_sorted, strict=True):
-        if not math.isfinite(bound):
+    pos = 0
+    batch = 8
+    while pos < len(order):
+        kth = best[config.top_k - 1] if len(best) >= config.top_k else math.inf
+        if not math.isfinite(lb_sorted[pos]) or lb_sorted[pos] >= kth:
             break
-        if len(best) >= config.top_k and bound >= best[config.top_k - 1]:
-            break
-        p, nr, _ = con.of(s)
-        v = metrics.gravity_resistance(p, nr, np.zeros(3), mass_kg=mass, mu=config.mu, gamma_mm=config.gamma_mm,
-                                       n_edges=config.n_edges)
-        n_lp += 1
-        out[s] = v
-        if math.isfinite(v):
-            best.append(v)
-            best.sort()
+        sel = [s for s, b in zip(order[pos:pos + batch], lb_sorted[pos:pos + batch], strict=True) if b < kth]
+        pos += batch
+        vals = metrics.gravity_resistance_batch([con.of(s)[:2] for s in sel], np.zeros(3), mass_kg=mass, mu=config.mu,
+                                                gamma_mm=config.gamma_mm, n_edges=config.n_edges)
+        n_lp += len(sel)
+        for s, v in zip(sel, vals, strict=True):
+            out[s] = v
+            if math.isfinite(v):
+                best.append(float(v))
+        best.sort()
+        batch = min(2 * batch, 64)
     return out, n_lp
 
 
