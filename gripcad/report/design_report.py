@@ -49,7 +49,7 @@ class ReportData:
     """Everything the report can show; None/empty means "not available" and is reported as missing."""
 
     title: str = "gripcad design report"
-    params: tuple[tuple[str, object, str, str], ...] | None = None  # (name, value, unit, doc)
+    params: tuple[tuple, ...] | None = None  # (name, value, unit, doc, design variable: bool | None)
     baseline_params: dict | None = None  # name -> value
     design_pictures: tuple[Picture, ...] = ()  # the design beside the baseline
     constraints: tuple[dict, ...] | None = None  # Check.as_dict() rows
@@ -208,7 +208,7 @@ def collect(run_dir=None, *, template=None, params=None, feasibility=None, bom=N
     if params is not None:
         from gripcad.params import schema
 
-        rows = tuple((p.name, getattr(params, p.name), p.unit, p.doc) for p in schema(params))
+        rows = tuple((p.name, getattr(params, p.name), p.unit, p.doc, p.design) for p in schema(params))
         if template is not None and "baseline" in getattr(template, "PRESETS", {}):
             b = template.PRESETS["baseline"]
             baseline = {p.name: getattr(b, p.name) for p in schema(b)}
@@ -217,7 +217,7 @@ def collect(run_dir=None, *, template=None, params=None, feasibility=None, bom=N
             if (rd / name).exists():
                 try:
                     raw = tomllib.loads((rd / name).read_text(encoding="utf-8"))
-                    rows = tuple((k, v, "", "") for k, v in raw.items() if not isinstance(v, dict))
+                    rows = tuple((k, v, "", "", None) for k, v in raw.items() if not isinstance(v, dict))
                 except (OSError, ValueError) as exc:
                     notes.append(f"{name} could not be read ({exc})")
                 break
@@ -326,8 +326,8 @@ def _score(evaluation, design, obj, key):
 def _sec_params(data, tables, figures, missing):
     if data.params is not None:
         base = data.baseline_params or {}
-        tables["params"] = _table(("parameter", "value", "baseline", "unit", "meaning"),
-                                  [(n, v, base.get(n), u, d) for n, v, u, d in data.params])
+        tables["params"] = _table(("parameter", "value", "baseline", "unit", "design variable", "meaning"),
+                                  [(n, v, base.get(n), u, dv, d) for n, v, u, d, dv in data.params])
     else:
         missing.append("params: no params given and no params TOML in the run folder")
     if data.design_pictures:

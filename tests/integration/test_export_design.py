@@ -179,6 +179,7 @@ def test_run_dir_export_uses_best_params(tmp_path, capsys):
     rows = {r[0]: r for r in rep["tables"]["params"]["rows"]}
     base = load_template("robotiq_like").PRESETS["baseline"]
     assert rows["palm_width_mm"][1] == 27.0 and rows["palm_width_mm"][2] == base.palm_width_mm
+    assert rows["palm_width_mm"][4] is True and rows["pin_diameter_mm"][4] is False  # design variables marked
     repro = {r[0]: r[1] for r in rep["tables"]["reproducibility"]["rows"]}
     assert repro["seed"] == 7 and repro["command"] == "gripcad design"
     assert json.loads(repro["export_versions"])["cadquery"] and "stl" in json.loads(repro["export_timings_s"])

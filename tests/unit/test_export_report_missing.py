@@ -49,6 +49,6 @@ def test_malformed_run_data_drops_only_the_broken_sections(tmp_path):
     assert "constraints.json has no list of checks" in text
     assert "optimiser: could not be rendered" in text and "BOM: could not be rendered" in text
     assert "evaluation.json has an unknown layout" in text and "reproducibility: could not be rendered" in text
-    assert doc["tables"]["params"]["rows"] == [["palm_width_mm", 21.5, None, "", ""]]  # the usable part stays
+    assert doc["tables"]["params"]["rows"] == [["palm_width_mm", 21.5, None, "", None, ""]]  # the usable part stays
     assert set(doc["tables"]) == {"params", "table1"}  # Table I falls back to the paper's values
     assert "could not be rendered" in html_path.read_text()
