@@ -12,8 +12,6 @@ import time
 import urllib.request
 from pathlib import Path
 
-import pytest
-
 from gripcad.export.bom import build_bom
 from gripcad.report.design_report import collect, write_report
 
@@ -70,7 +68,6 @@ def _cdp(ws, msg_id, method, params=None, events=None):
             events.append(msg)
 
 
-@pytest.mark.slow
 def test_report_in_headless_chromium(tmp_path):
     assert CHROMIUM, "chromium is not installed (.ci/apt-packages lists it)"
     import numpy as np
