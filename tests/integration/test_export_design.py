@@ -266,3 +266,27 @@ def test_exported_robot_files_load(exported):
     assert u.validate() and len(u.scene.geometry) > 0
     for f in ("robot/baxter_left_fragment.urdf", "robot/baxter_right_fragment.urdf", "robot/meshes/pad.stl"):
         assert f in doc["files"]
+
+
+@pytest.mark.parametrize("part", ["follower", "pad"])
+def test_prusaslicer_slices_an_exported_part(exported, design, tmp_path, part):
+    """The STL slices as exported: G-code whose top layer is the part's printed height (flat face down)."""
+    import re
+    import shutil
+    import subprocess
+
+    out, doc = exported
+    _, _, build, _, _ = design
+    spec = next(s for s in build.parts if s.name == part)
+    exe = shutil.which("prusa-slicer")
+    assert exe, "prusa-slicer is not installed (.ci/apt-packages lists it)"
+    gcode = tmp_path / f"{part}.gcode"
+    subprocess.run([exe, "--export-gcode", "--bed-shape", "0x0,250x0,250x210,0x210", "--output", str(gcode),
+                    str(out / "print" / f"{part}_x{spec.quantity}.stl")], capture_output=True, timeout=300, check=True)
+    text = gcode.read_text()
+    used = float(re.search(r"; filament used \[mm\] = ([0-9.]+)", text).group(1))
+    assert used > 0
+    zs = [float(z) for z in re.findall(r"^G1 Z([0-9.]+)", text, flags=re.M)]
+    height = doc["stl"][part]["extents_mm"][2]
+    top = max(z for z in zs if z <= height + 1.0)  # ignore the final lift
+    assert top == pytest.approx(height, abs=0.25)  # within one 0.2 mm layer (+ rounding)
