@@ -17,9 +17,11 @@ import numpy as np
 
 from gripcad.errors import FailureReason
 
-#: Tessellation tolerances per fidelity: (linear deflection mm, angular deflection rad). ang 0.5 rad keeps the
-#: volume error ~0.02 % (REFERENCE.md section 7) at ~1k triangles per link; "print" is finer for export.
-TESSELLATION = {"optimiser": (0.2, 0.5), "print": (0.05, 0.2)}
+#: Tessellation tolerances per fidelity: (starting linear deflection mm, angular deflection rad). The linear
+#: deflection is then refined per part until the volume is within VOLUME_REL_TOL (small pin holes need a finer
+#: chord than big plates); the deflection that worked is remembered per part name, so the next candidate's
+#: part (same features, other lengths) usually needs one pass. ~0.5-1k triangles per link.
+TESSELLATION = {"optimiser": (0.2, 0.5), "print": (0.02, 0.2)}
 
 #: Vertex merge grid [mm]: BRepMesh discretises a shared edge once, so duplicates coincide far below this.
 MERGE_TOL_MM = 1e-6
@@ -32,6 +34,7 @@ VOLUME_REL_TOL = 5e-4
 #: id(shape) -> (shape kept alive so the id stays unique, tol, ang, mesh). Bounded.
 _MESH_CACHE: dict[int, tuple[Any, float, float, PartMesh]] = {}
 _MESH_CACHE_MAX = 512
+_TOL_HINT: dict[tuple[str, str], float] = {}  # (part name, fidelity) -> the deflection that met the volume tol
 
 
 @dataclass(frozen=True)
@@ -77,7 +80,7 @@ def _stl_triangles(shape, tol_mm: float, ang_rad: float) -> np.ndarray:
     from OCP.StlAPI import StlAPI_Writer
 
     wrapped = getattr(shape, "wrapped", shape)
-    BRepMesh_IncrementalMesh(wrapped, tol_mm, False, ang_rad, True)
+    BRepMesh_IncrementalMesh(wrapped, tol_mm, False, ang_rad, False)  # serial: the cores belong to the workers
     writer = StlAPI_Writer()
     writer.ASCIIMode = False
     tmpdir = "/dev/shm" if os.path.isdir("/dev/shm") and os.access("/dev/shm", os.W_OK) else None
@@ -129,9 +132,9 @@ def brep_volume_mm3(shape) -> float:
 
 
 def tessellate_accurate(shape, *, tol_mm: float, ang_rad: float, name: str = "",
-                        rel_tol: float = VOLUME_REL_TOL, max_refine: int = 4) -> PartMesh:
+                        rel_tol: float = VOLUME_REL_TOL, max_refine: int = 5) -> tuple[PartMesh, float]:
     """Tessellate, then refine the linear deflection until the mesh volume is within ``rel_tol`` of the
-    B-rep volume (small pins and holes need a finer chord than big plates). Returns the last mesh."""
+    B-rep volume (small pins and holes need a finer chord than big plates). Returns (mesh, deflection used)."""
     from OCP.BRepTools import BRepTools
 
     target = brep_volume_mm3(shape)
@@ -144,7 +147,7 @@ def tessellate_accurate(shape, *, tol_mm: float, ang_rad: float, name: str = "",
         tol *= max(0.05, 0.5 * rel_tol / err)  # chord error ~ deflection: aim at half the tolerance
         BRepTools.Clean_s(getattr(shape, "wrapped", shape))
         mesh = tessellate(shape, tol_mm=tol, ang_rad=ang_rad, name=name)
-    return mesh
+    return mesh, tol
 
 
 def mesh_part(shape, name: str, fidelity: str = "optimiser") -> PartMesh:
@@ -156,7 +159,9 @@ def mesh_part(shape, name: str, fidelity: str = "optimiser") -> PartMesh:
     if hit is not None and hit[0] is shape and hit[1] == tol and hit[2] == ang:
         m = hit[3]
         return m if m.name == name else PartMesh(name=name, vertices=m.vertices, faces=m.faces)
-    mesh = tessellate_accurate(shape, tol_mm=tol, ang_rad=ang, name=name)
+    start = _TOL_HINT.get((name, fidelity), tol)
+    mesh, used = tessellate_accurate(shape, tol_mm=start, ang_rad=ang, name=name)
+    _TOL_HINT[(name, fidelity)] = min(tol, used * 1.1)  # next time start from what worked (a hair coarser)
     if len(_MESH_CACHE) >= _MESH_CACHE_MAX:
         _MESH_CACHE.clear()
     _MESH_CACHE[id(shape)] = (shape, tol, ang, mesh)

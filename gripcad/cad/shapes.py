@@ -134,14 +134,63 @@ def gear(teeth: int, module_mm: float, thickness_mm: float, bore_r_mm: float, *,
     return disc(module_mm * teeth / 2.0, thickness_mm, bore_r_mm=bore_r_mm)
 
 
-def fuse(first, *others):
-    """One multi-argument boolean union (much faster than a chain of pairwise fuses)."""
-    return first.fuse(*others).clean() if others else first
+def _bop(op, first, others, *, glue: bool = False):
+    """One multi-argument OCCT boolean, serial (the machine's cores belong to the optimiser's workers), with
+    oriented-bounding-box culling of far-apart tools."""
+    from OCP.BOPAlgo import BOPAlgo_GlueEnum
+    from OCP.TopTools import TopTools_ListOfShape
+
+    args = TopTools_ListOfShape()
+    args.Append(first.wrapped)
+    tools = TopTools_ListOfShape()
+    for o in others:
+        tools.Append(o.wrapped)
+    op.SetArguments(args)
+    op.SetTools(tools)
+    op.SetRunParallel(False)
+    op.SetUseOBB(True)
+    if glue:
+        op.SetGlue(BOPAlgo_GlueEnum.BOPAlgo_GlueShift)
+    op.Build()
+    if not op.IsDone():
+        raise ValueError("boolean operation failed")
+    return cq.Shape.cast(op.Shape())
+
+
+def fuse(first, *others, glue: bool = False):
+    """One multi-argument boolean union (much faster than a chain of pairwise fuses). ``glue``: the solids
+    only touch along coplanar faces (no volume overlap), which OCCT then fuses far faster."""
+    from OCP.BRepAlgoAPI import BRepAlgoAPI_Fuse
+
+    if not others:
+        return first
+    fused = _bop(BRepAlgoAPI_Fuse(), first, others, glue=glue)
+    # glued solids keep their (split) faces: unifying them costs as much as the fuse and changes nothing
+    return fused if glue else fused.clean()
 
 
 def cut(body, *tools):
     """One multi-tool boolean cut."""
-    return body.cut(*tools) if tools else body
+    from OCP.BRepAlgoAPI import BRepAlgoAPI_Cut
+
+    return _bop(BRepAlgoAPI_Cut(), body, tools) if tools else body
+
+
+def rect_plate(x0, x1, z0, z1, *, y0: float, y1: float, holes=(), hole_r_mm: float = 0.0, rect_holes=()):
+    """A y-prism from y0 to y1 of the x-z rectangle [x0, x1] x [z0, z1] with round holes ((x, z) centres) and
+    rectangular holes ((xa, xb, za, zb)); no boolean operation."""
+    outer = cq.Wire.makePolygon([_v(x0, y0, z0), _v(x1, y0, z0), _v(x1, y0, z1), _v(x0, y0, z1)], close=True)
+    inner = [_circle_wire(h[0], h[1], hole_r_mm, y0) for h in holes]
+    inner += [cq.Wire.makePolygon([_v(a, y0, c), _v(b, y0, c), _v(b, y0, d), _v(a, y0, d)], close=True)
+              for a, b, c, d in rect_holes]
+    return _prism(outer, inner, y0, y1 - y0)
+
+
+def z_plate(x0, x1, y0, y1, *, z0: float, z1: float, holes=(), hole_r_mm: float = 0.0):
+    """A z-prism from z0 to z1 of the x-y rectangle [x0, x1] x [y0, y1] with round holes ((x, y) centres)."""
+    outer = cq.Wire.makePolygon([_v(x0, y0, z0), _v(x1, y0, z0), _v(x1, y1, z0), _v(x0, y1, z0)], close=True)
+    inner = [cq.Wire.makeCircle(float(hole_r_mm), _v(h[0], h[1], z0), _v(0, 0, 1)) for h in holes]
+    return cq.Solid.extrudeLinear(outer, inner, _v(0, 0, z1 - z0))
 
 
 def single_solid(shape) -> cq.Shape:

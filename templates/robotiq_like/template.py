@@ -107,6 +107,9 @@ SERVO_TAB_LENGTH_MM, SERVO_TAB_THICK_MM, SERVO_TAB_HEIGHT_MM = 54.5, 2.5, 27.0
 SERVO_HOLES_MM = (49.0, 10.0)
 SERVO_HOLE_D_MM = 4.5
 SERVO_SHAFT_OFFSET_MM = 10.15
+SERVO_PROTRUSION_MM = SERVO_BODY_MM[2] - SERVO_TAB_HEIGHT_MM  # case top above the tabs' seating face (15.9)
+SERVO_HORN_MM = 4.0  # 25T horn above the case top (UNVERIFIED, typical single-arm horn hub)
+FLANGE_MM = 6.0  # base bottom flange carrying the adapter's M3 tapped holes
 
 
 def design_bounds(mode: str) -> list[tuple[float, float]]:
@@ -176,7 +179,9 @@ def _layout(p: Params) -> Layout:
     r_gear = p.palm_width_mm / 2.0 + p.ground_dx_mm  # pitch radius = half the driver-pivot spacing
     z_gear = max(12, round(2.0 * r_gear / p.gear_module_mm))
     z_pin = max(8, round(z_gear / p.drive_ratio))
-    y_gear = -(slot_half + p.cheek_thickness_mm + g + p.gear_thickness_mm / 2.0)
+    # the servo's tabs rest on the base's -y face; its top, horn and the pinion stand proud of it; the
+    # driver gears share the pinion's layer
+    y_gear = -(slot_half + p.cheek_thickness_mm + SERVO_PROTRUSION_MM + SERVO_HORN_MM + g + p.gear_thickness_mm / 2.0)
     return Layout(hole_r=hole_r, boss_r=boss_r, y_spring=t + g, y_follower=0.0, y_coupler=-(t + g),
                   y_driver=-2.0 * (t + g), slot_half=slot_half, y_gear=y_gear, gear_teeth=z_gear,
                   pinion_teeth=z_pin, gear_module=2.0 * r_gear / z_gear, ratio=z_gear / z_pin)
@@ -201,6 +206,9 @@ def _finger(p: Params, side: str, lay: Layout) -> FingerGeometry:
 def _geometry_problem(p: Params, lay: Layout, fingers: dict[str, FingerGeometry]) -> str:
     """'' if the linkage can exist, else why not (one line)."""
     min_span = 2.0 * lay.hole_r + p.min_wall_mm
+    if p.palm_width_mm < min_span:
+        return (f"palm width {p.palm_width_mm:.2f} mm < {min_span:.2f} mm: the two spring-link pivot bores "
+                f"and the wall between them do not fit")
     for side, f in fingers.items():
         spans = {"driver": p.driver_fraction * f.proximal_mm, "coupler": f.loop.coupler_length,
                  "spring_link": f.proximal_mm}
@@ -438,7 +446,10 @@ def build(p: Params, *, fidelity: str = "optimiser") -> BuildResult:
         return BuildResult(False, FailureReason.BUILD_FAILED, f"{type(exc).__name__}: {exc}",
                            build_s=time.perf_counter() - t0)
     for name, s in solids.items():
-        if not s.isValid():
+        # prisms extruded from closed wires are valid by construction (tests check every part of 200 random
+        # designs); boolean results and solids not yet checked are B-rep checked here
+        cached = _FIXED_CACHE.get(_VALIDATED.get(id(s), ()), None) is s
+        if not cached and name in _BOOLEAN_PARTS and not s.isValid():
             return BuildResult(False, FailureReason.INVALID_SOLID, f"solid '{name}' is not a valid B-rep",
                                solids=solids, parts=parts, build_s=time.perf_counter() - t0)
     return BuildResult(True, FailureReason.NONE, "", solids=solids, parts=parts, build_s=time.perf_counter() - t0)
@@ -447,12 +458,21 @@ def build(p: Params, *, fidelity: str = "optimiser") -> BuildResult:
 _FIXED_CACHE: dict[tuple, object] = {}
 
 
+_BOOLEAN_PARTS = frozenset({"base", "follower", "follower_left", "follower_right", "servo", "adapter"})
+_VALIDATED: dict[int, tuple] = {}  # id(solid) -> its cache key, for solids already checked with isValid()
+
+
 def _cached(key: tuple, make):
-    """Per-process cache for solids that depend only on the fixed params they read (key = those values)."""
+    """Per-process cache for solids that depend only on the params they read (key = those values). A cached
+    solid is B-rep-checked once, when it is made."""
     if key not in _FIXED_CACHE:
         if len(_FIXED_CACHE) > 256:
             _FIXED_CACHE.clear()
-        _FIXED_CACHE[key] = make()
+            _VALIDATED.clear()
+        solid = make()
+        _FIXED_CACHE[key] = solid
+        if solid.isValid():
+            _VALIDATED[id(solid)] = key
     return _FIXED_CACHE[key]
 
 
@@ -507,28 +527,39 @@ def _build_solids(p: Params, kin: Kinematics, fidelity: str):
 PINION_BORE_MM = 5.0  # the pinion is screwed onto the MG996R's 25T horn; its bore clears the horn screw
 
 
+FOLLOWER_BOSS_FACETS = 16  # the follower's outline is a convex polygon; its bosses are 16-gons (booleans on
+# many-faceted outlines are slow; a 16-gon of radius r keeps r cos(pi/16) = 0.98 r of wall around the hole)
+
+
 def _follower(p: Params, f: FingerGeometry, lay: Layout, sh):
-    """Follower in its frame (origin at pin D): D-E web, a spine behind the pad, a pad seat of finger width."""
+    """Follower in its frame (origin at pin D): a convex tongue plate (link thickness) around pins D and E that
+    rises to the pad seat, and the pad seat (finger width) from there to the fingertip. The two only share the
+    plane z = pad bottom, so they are glued, not intersected."""
+    from scipy.spatial import ConvexHull
+
     e_rel = np.asarray(f.loop.e0) - np.asarray(f.loop.d0)
-    web = sh.link((0.0, 0.0), e_rel, width_mm=2.0 * lay.boss_r, thickness_mm=p.link_thickness_mm,
-                  hole_r_mm=lay.hole_r)
     x0 = -p.pad_inset_mm + p.pad_thickness_mm  # the pad's back face
     x1 = x0 + max(p.link_width_mm / 2.0, p.min_wall_mm + 2.0)
-    # the spine starts inside the D boss (above its hole plus a wall) so that the union is one solid
-    z_lo = lay.hole_r + p.min_wall_mm
-    xs0, xs1 = max(x0, -0.9 * lay.boss_r), min(x1, 0.9 * lay.boss_r)
-    if not (xs0 < xs1 and math.hypot(max(abs(xs0), abs(xs1)), z_lo) < lay.boss_r):
-        raise ValueError("pad seat does not meet the follower boss")
-    spine = sh.box(xs0, xs1, -p.link_thickness_mm / 2.0, p.link_thickness_mm / 2.0, z_lo, f.pad_z0_mm + 0.01)
-    seat = sh.box(x0, x1, -p.finger_width_mm / 2.0, p.finger_width_mm / 2.0, f.pad_z0_mm, f.distal_mm)
-    return sh.single_solid(sh.fuse(web, spine, seat))
+    z_top = f.pad_z0_mm
+    ang = np.linspace(0.0, 2.0 * math.pi, FOLLOWER_BOSS_FACETS, endpoint=False)
+    ring = lay.boss_r * np.column_stack([np.cos(ang), np.sin(ang)])
+    pts = np.concatenate([ring, ring + e_rel, [[x0, z_top], [x1, z_top], [x0, 0.0], [x1, 0.0]]])
+    hull = pts[ConvexHull(pts).vertices]
+    if not np.any(np.isclose(hull[:, 1], z_top) & np.isclose(hull[:, 0], x0)) or \
+            not np.any(np.isclose(hull[:, 1], z_top) & np.isclose(hull[:, 0], x1)):
+        raise ValueError("pad seat does not sit on top of the follower tongue")
+    tongue = sh.polygon_plate(hull, thickness_mm=p.link_thickness_mm, holes=[(0.0, 0.0), tuple(e_rel)],
+                              hole_r_mm=lay.hole_r)
+    seat = sh.box(x0, x1, -p.finger_width_mm / 2.0, p.finger_width_mm / 2.0, z_top, f.distal_mm)
+    return sh.single_solid(sh.fuse(tongue, seat, glue=True))
 
 
 def _servo_offset(kin: Kinematics) -> tuple[float, float, float]:
-    """Servo frame origin in the gripper frame: body centre in x-z, top (shaft side) face in y."""
+    """Servo frame origin in the gripper frame: body centre in x-z, case top (shaft side) in y. The tabs'
+    seating face rests on the base's -y face."""
     sx, sz = kin.servo_xz_mm
-    top_y = -(kin.layout.slot_half + kin.params.cheek_thickness_mm)
-    return (sx - SERVO_SHAFT_OFFSET_MM, top_y, sz)
+    front = -(kin.layout.slot_half + kin.params.cheek_thickness_mm)
+    return (sx - SERVO_SHAFT_OFFSET_MM, front - SERVO_PROTRUSION_MM, sz)
 
 
 def _servo_body(sh):
@@ -537,61 +568,56 @@ def _servo_body(sh):
     tab_y0 = H - SERVO_TAB_HEIGHT_MM - SERVO_TAB_THICK_MM
     body = sh.box(-L / 2, L / 2, 0.0, H, -W / 2, W / 2)
     tabs = sh.box(-SERVO_TAB_LENGTH_MM / 2, SERVO_TAB_LENGTH_MM / 2, tab_y0, tab_y0 + SERVO_TAB_THICK_MM, -W / 2, W / 2)
-    horn = sh.cylinder_y(SERVO_SHAFT_OFFSET_MM, 0.0, 3.0, 6.0, -3.0 + 0.01)
+    horn = sh.cylinder_y(SERVO_SHAFT_OFFSET_MM, 0.0, 3.0, SERVO_HORN_MM + 0.02, -SERVO_HORN_MM / 2.0 + 0.01)
     return sh.single_solid(sh.fuse(body, tabs, horn))
 
 
-def _base_bottom(p: Params, kin: Kinematics) -> float:
+def _base_block_bottom(p: Params, kin: Kinematics) -> float:
     _, sz = kin.servo_xz_mm
-    return min(sz - SERVO_BODY_MM[1] / 2.0 - p.print_clearance_mm - 3.0 * p.min_wall_mm, -10.0)
+    return min(sz - SERVO_BODY_MM[1] / 2.0 - p.print_clearance_mm - 2.0 * p.min_wall_mm, -10.0)
+
+
+def _base_bottom(p: Params, kin: Kinematics) -> float:
+    """z of the base's bottom face (the adapter's top face)."""
+    return _base_block_bottom(p, kin) - FLANGE_MM
 
 
 def _adapter_centre_y(kin: Kinematics) -> float:
-    _, oy, _ = _servo_offset(kin)
-    return oy + SERVO_BODY_MM[2] / 2.0
+    return 0.0
 
 
 def _base(p: Params, kin: Kinematics, sh):
-    """Palm housing: a block below the palm face (z <= 0) holding the servo, two cheeks above it carrying the
-    four pivot bores; the gear train runs outside the -y face. One fuse + one multi-tool cut."""
+    """Palm housing, built without a single boolean cut: a y-prism block below the palm face with the MG996R
+    through-pocket and its four screw pilots, a z-prism bottom flange with the adapter's tapped holes, and two
+    y-prism cheeks above the palm carrying the four pivot bores; glued along their shared faces."""
     lay = kin.layout
     fr = kin.geometry["right"]
     ax, az = fr.loop.a
     bx, bz = fr.loop.b
     c = p.print_clearance_mm
-    L, W, H = SERVO_BODY_MM
-    ox, oy, oz = _servo_offset(kin)
-    y_front = oy
-    y_back = oy + H + c + 2.0 * p.min_wall_mm
+    L, W, _ = SERVO_BODY_MM
+    ox, _, oz = _servo_offset(kin)
+    y_front = -(lay.slot_half + p.cheek_thickness_mm)
+    y_back = max(-y_front, y_front + SERVO_TAB_HEIGHT_MM + c + p.min_wall_mm)
     margin = 2.0 * p.min_wall_mm
-    x_lo = min(-(ax + lay.boss_r + p.min_wall_mm), ox - SERVO_TAB_LENGTH_MM / 2.0 - margin)
-    x_hi = max(ax + lay.boss_r + p.min_wall_mm, ox + SERVO_TAB_LENGTH_MM / 2.0 + margin)
-    x_half = max(-x_lo, x_hi)  # symmetric so the palm face is centred on the gripper frame
-    z_bot = _base_bottom(p, kin)
-    block = sh.box(-x_half, x_half, y_front, y_back, z_bot, 0.0)
+    x_half = max(ax + lay.boss_r + p.min_wall_mm, bx + lay.boss_r + p.min_wall_mm,
+                 abs(ox - SERVO_TAB_LENGTH_MM / 2.0) + margin, abs(ox + SERVO_TAB_LENGTH_MM / 2.0) + margin)
+    z_blk = _base_block_bottom(p, kin)
+    screws = [(ox + sx * SERVO_HOLES_MM[0] / 2, oz + sz * SERVO_HOLES_MM[1] / 2) for sx in (-1, 1) for sz in (-1, 1)]
+    pocket = (ox - L / 2 - c, ox + L / 2 + c, oz - W / 2 - c, oz + W / 2 + c)
+    block = sh.rect_plate(-x_half, x_half, z_blk, 0.0, y0=y_front, y1=y_back, holes=screws,
+                          hole_r_mm=SERVO_HOLE_D_MM / 2.0 - 0.5, rect_holes=[pocket])
+    yc = _adapter_centre_y(kin)
+    taps = [(x, yc + y) for x, y in _adapter_screw_xy(p)]
+    flange = sh.z_plate(-x_half, x_half, y_front, y_back, z0=z_blk - FLANGE_MM, z1=z_blk, holes=taps,
+                        hole_r_mm=ADAPTER_SCREW_TAP_MM / 2.0)
     top = max(az, bz) + lay.boss_r + p.min_wall_mm
     cheek_x = max(ax, bx) + lay.boss_r + p.min_wall_mm
-    cheeks = [sh.box(-cheek_x, cheek_x, y0, y1, -0.01, top)
-              for y0, y1 in ((lay.slot_half, lay.slot_half + p.cheek_thickness_mm),
-                             (-lay.slot_half - p.cheek_thickness_mm, -lay.slot_half))]
-    body = sh.fuse(block, *cheeks)
-    tab_y = oy + H - SERVO_TAB_HEIGHT_MM  # the tab seat (the tabs' lower face rests here)
-    tools = [
-        sh.box(ox - L / 2 - c, ox + L / 2 + c, y_front - 1.0, oy + H + c, oz - W / 2 - c, oz + W / 2 + c),
-        sh.box(ox - SERVO_TAB_LENGTH_MM / 2 - c, ox + SERVO_TAB_LENGTH_MM / 2 + c, y_front - 1.0, tab_y,
-               oz - W / 2 - c, oz + W / 2 + c),
-    ]
-    for sx in (-1, 1):
-        for sz in (-1, 1):  # servo screws: pilot holes for self-tapping M4 below the tabs
-            tools.append(sh.cylinder_y(ox + sx * SERVO_HOLES_MM[0] / 2, oz + sz * SERVO_HOLES_MM[1] / 2,
-                                       SERVO_HOLE_D_MM / 2.0 - 0.5, 16.0, tab_y + 7.99))
-    bore_len = 2.0 * (y_back - y_front) + 20.0
-    for x, z in ((ax, az), (-ax, az), (bx, bz), (-bx, bz)):
-        tools.append(sh.cylinder_y(x, z, p.pin_diameter_mm / 2.0 + c, bore_len, 0.0))
-    yc = _adapter_centre_y(kin)
-    for x, y in _adapter_screw_xy(p):  # tapped holes for the adapter screws
-        tools.append(sh.cylinder_z(x, yc + y, ADAPTER_SCREW_TAP_MM / 2.0, z_bot - 1.0, z_bot + 8.0))
-    return sh.single_solid(sh.cut(body, *tools))
+    bores = [(ax, az), (-ax, az), (bx, bz), (-bx, bz)]
+    cheeks = [sh.rect_plate(-cheek_x, cheek_x, 0.0, top, y0=y0, y1=y0 + p.cheek_thickness_mm, holes=bores,
+                            hole_r_mm=p.pin_diameter_mm / 2.0 + c)
+              for y0 in (lay.slot_half, -lay.slot_half - p.cheek_thickness_mm)]
+    return sh.single_solid(sh.fuse(block, flange, *cheeks, glue=True))
 
 
 ADAPTER_SCREW_TAP_MM, ADAPTER_SCREW_CLEAR_MM = 2.5, 3.4  # M3 screws, base to adapter
