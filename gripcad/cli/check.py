@@ -34,6 +34,9 @@ def add_parser(subparsers):
                    help="TOML file overriding check limits (keys of gripcad.feasibility.config.FeasibilityConfig, "
                         "e.g. min_wall_mm = 1.6, bed_mm = [220, 220, 250])")
     p.add_argument("--no-html", action="store_true", help="write constraints.json only (no pictures)")
+    p.add_argument("--fast", action="store_true",
+                   help="sample the encompassing range at a few blocked angles as the optimiser does, instead of "
+                        "densely in both directions (seconds faster, weaker guarantee between blocked angles)")
     add_json_flag(p)
     return p
 
@@ -76,6 +79,15 @@ def _limits(path):
         raise CheckError(f"limits file {path}: {exc}") from None
 
 
+def _limit_keys(path) -> set[str]:
+    if path is None:
+        return set()
+    import tomllib
+    from pathlib import Path
+
+    return set(tomllib.loads(Path(path).read_text(encoding="utf-8")))
+
+
 def summary(rep, label: str) -> str:
     """One screen: a line per check, the verdict last."""
     lines = [f"gripcad check: {label}"]
@@ -95,6 +107,10 @@ def run(args) -> int:
         raise CheckError(f"--fidelity must be one of {', '.join(sorted(TESSELLATION))}, got '{args.fidelity}'")
     tpl, params, label = _load(args)
     cfg = _limits(args.limits)
+    if not args.fast and "n_block_angles" not in _limit_keys(args.limits):
+        import dataclasses
+
+        cfg = dataclasses.replace(cfg, n_block_angles=0)  # reviewer mode: dense encompassing sampling
     from gripcad.feasibility import evaluate_full
     from gripcad.report import constraints as report
 

@@ -41,8 +41,9 @@ class FeasibilityConfig:
         "(see feasibility/motion.py for why this bounds the collisions that can slip through)")
     coarse_samples: int = _f(24, "-", "coarse driver-angle grid used to measure point speeds before refining")
     n_block_angles: int = _f(
-        3, "-", "proximal-blocked angles sampled for the encompassing (curl) range: fully open, half way and "
-        "where the pads meet; each is swept over the whole curl range at the motion tolerance")
+        3, "-", "proximal-blocked angles sampled for the encompassing (curl) range, spread over [0, closing "
+        "angle); each is swept over the whole curl range at the motion tolerance. 0 = dense in both "
+        "directions by the motion tolerance (what `gripcad check` uses; slower)")
     interference_tol_mm3: float = _f(
         0.5, "mm^3", "intersection volume below this is tessellation noise of touching faces, not interference")
     print_clearance_mm: float = _f(0.3, "mm", "minimum radial pin clearance of a printed joint (REFERENCE 6)")

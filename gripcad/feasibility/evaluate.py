@@ -349,7 +349,8 @@ def _motion_checks(cfg, kin, meshes, keys, q_closed, world, ev, lap):
     par = motion.parallel_poses(kin, eng.corners, names, q_closed, tol_mm=cfg.motion_tol_mm,
                                 n_coarse=cfg.coarse_samples, world=world)
     enc = motion.encompassing_poses(kin, eng.corners, names, q_closed, tol_mm=cfg.motion_tol_mm,
-                                    n_coarse=cfg.coarse_samples, n_block=cfg.n_block_angles, world=world)
+                                    n_coarse=cfg.coarse_samples, n_block=cfg.n_block_angles, world=world,
+                                    block_grid=par.q_driver_rad)
     ev.parallel, ev.encompassing = par, enc
     lap("motion_sampling")
     rigid = rigidly_attached(np.concatenate([par.poses, enc.poses], axis=1))

@@ -14,6 +14,10 @@ pair is at most tol. If some point x of part A were inside part B by a depth > t
 at the nearest sample x is still inside B (it moved at most tol relative to B): every interference deeper than
 ``motion_tol_mm`` is seen at a sample. Shallower grazes are below the tolerance by construction, and the
 ``min_part_clearance_mm`` check (distance at every sample) flags parts that pass that close.
+
+The encompassing range is two-dimensional (blocked proximal angle x driver angle). ``gripcad check`` samples it
+densely along both axes (``n_block_angles = 0``, see :func:`encompassing_poses`), so the bound holds there too;
+the optimiser's default samples 3 blocked angles, each over the whole curl range, and says so in its config.
 """
 
 from __future__ import annotations
@@ -91,13 +95,41 @@ def parallel_poses(kin, corners, names, q_hi: float, *, tol_mm: float, n_coarse:
 
 
 def encompassing_poses(kin, corners, names, q_block_hi: float, *, tol_mm: float, n_coarse: int, n_block: int,
-                       world: np.ndarray | None = None) -> PoseSet:
-    """Encompassing mode: the proximal link blocked at ``n_block`` angles spread over [q_lo, q_block_hi], the
-    driver going on from there by up to ``curl_limit_rad`` (and at most to the driver limit)."""
+                       world: np.ndarray | None = None, block_grid: np.ndarray | None = None) -> PoseSet:
+    """Encompassing mode: the proximal link blocked at angles over [q_lo, q_block_hi], the driver going on from
+    there by up to ``curl_limit_rad`` (and at most to the driver limit).
+
+    ``n_block > 0``: that many blocked angles spread evenly, each curl sweep refined by the displacement rule
+    (the optimiser's default: between two blocked angles the density argument above does not hold).
+    ``n_block <= 0``: dense in both directions (the reviewer's ``gripcad check``): the blocked angles are
+    ``block_grid`` (the refined parallel-mode grid, where every point moves <= tol/2 per step) and every curl
+    sweep uses one uniform grid as fine as the finest any probe block needs, so the displacement bound holds
+    along both axes of the (q_spring, q_driver) region.
+    """
     q_lo, q_max = float(kin.q_limits_rad[0]), float(kin.q_limits_rad[1])
+    curl = float(kin.curl_limit_rad)
+    if n_block <= 0 and block_grid is not None and block_grid.size > 1:
+        qs_grid = block_grid[block_grid < min(q_block_hi, q_max)]
+        qs_grid = qs_grid if qs_grid.size else block_grid[:1]
+        n_int = max(n_coarse // 2, 2)
+        n_sub = 1
+        for qs in qs_grid[np.unique(np.linspace(0, qs_grid.size - 1, 5).astype(np.int64))]:
+            hi = min(qs + curl, q_max)
+            qc = np.linspace(qs, hi, n_int + 1)
+            pc = stack_poses(kin.assembly_poses(qc, np.full_like(qc, qs)), names, qc.size)
+            step = np.nan_to_num(max_corner_step(corners, pc), nan=0.0)
+            n_sub = max(n_sub, int(np.ceil(SAFETY * step.max() / (0.5 * tol_mm))))
+        frac = np.linspace(0.0, 1.0, n_int * min(n_sub, 200) + 1)
+        qs_all = np.repeat(qs_grid, frac.size)
+        span = np.minimum(qs_grid + curl, q_max) - qs_grid
+        qd_all = (qs_grid[:, None] + frac[None, :] * span[:, None]).ravel()
+        P = stack_poses(kin.assembly_poses(qd_all, qs_all), names, qd_all.size)
+        return PoseSet("encompassing", qd_all, qs_all, _apply(world, P), tuple(names))
     qs_all, qd_all, P_all = [], [], []
-    for qs in np.linspace(q_lo, max(q_block_hi, q_lo), max(int(n_block), 1)):
-        hi = min(qs + float(kin.curl_limit_rad), q_max)
+    hi_block = max(q_block_hi, q_lo)
+    # blocked angles strictly below the closing angle, so that every block has a curl range left
+    for qs in q_lo + (hi_block - q_lo) * np.arange(max(int(n_block), 1)) / max(int(n_block), 1):
+        hi = min(qs + curl, q_max)
 
         def fn(qd, qs=qs):
             return kin.assembly_poses(qd, np.full_like(qd, qs))

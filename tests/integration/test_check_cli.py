@@ -17,6 +17,8 @@ def test_baseline_check_passes_and_writes_both_files(tmp_path, capsys):
     assert "feasible: all checks pass" in text and len(text.splitlines()) <= 20
     doc = json.loads((out / "constraints.json").read_text())
     assert doc["feasible"] is True and doc["template"] == "robotiq_like"
+    assert doc["config"]["n_block_angles"]["value"] == 0  # reviewer mode: dense encompassing sampling
+    assert doc["n_poses"]["encompassing"] > 10 * doc["n_poses"]["parallel"]
     assert len(doc["mesh_sha256"]) == 64 and doc["params"]["palm_width_mm"] == pytest.approx(25.4)
     assert doc["gripcad_version"]
     names = {c["name"] for c in doc["checks"]}
@@ -33,7 +35,7 @@ def test_failing_design_exits_3_and_json_is_the_only_stdout(tmp_path, capsys):
     params = tmp_path / "bad.toml"
     params.write_text("palm_width_mm = 80.0\nproximal_length_mm = 30.0\n")
     out = tmp_path / "rep"
-    assert main(["check", "--params", str(params), "--out", str(out), "--json"]) == 3
+    assert main(["check", "--params", str(params), "--out", str(out), "--json", "--fast"]) == 3
     doc = json.loads(capsys.readouterr().out)
     assert doc["feasible"] is False and doc["reason"] != "none"
     bad = {c["name"] for c in doc["checks"] if not c["passed"]}
@@ -83,7 +85,7 @@ def test_failure_mid_write_leaves_no_partial_report(tmp_path, monkeypatch, capsy
         real(path, text)
 
     monkeypatch.setattr(constraints, "_write_tmp", failing_second)
-    assert main(["check", "--out", str(out)]) == 1
+    assert main(["check", "--out", str(out), "--fast"]) == 1
     assert "disk full" in capsys.readouterr().err
     assert list(out.iterdir()) == []  # neither file, and no temp file left behind
 
@@ -94,7 +96,7 @@ def test_failure_mid_write_leaves_no_partial_report(tmp_path, monkeypatch, capsy
         raise RuntimeError("render failed")
 
     monkeypatch.setattr(constraints, "pictures", boom)
-    assert main(["check", "--out", str(out2)]) == 1
+    assert main(["check", "--out", str(out2), "--fast"]) == 1
     assert not out2.exists() or list(out2.iterdir()) == []
 
 
@@ -102,7 +104,7 @@ def test_limits_file_sets_the_bed_and_bad_limits_are_user_errors(tmp_path, capsy
     limits = tmp_path / "limits.toml"
     limits.write_text("bed_mm = [80.0, 80.0, 80.0]\n")
     out = tmp_path / "rep"
-    assert main(["check", "--limits", str(limits), "--out", str(out), "--no-html", "--json"]) == 3
+    assert main(["check", "--limits", str(limits), "--out", str(out), "--no-html", "--json", "--fast"]) == 3
     doc = json.loads(capsys.readouterr().out)
     bed = next(c for c in doc["checks"] if c["name"] == "bed_fit")
     assert bed["passed"] is False and bed["violation"] > 0 and doc["config"]["bed_mm"]["value"] == [80.0] * 3
