@@ -43,6 +43,15 @@ EXPENSIVE = ("self_intersection", "part_clearance", "jaw_closure")
 _VALIDITY_CACHE: dict[str, list[str]] = {}
 
 
+@dataclass(frozen=True)
+class _Failed:
+    """Stand-in BuildResult for a build whose tessellation failed."""
+
+    reason: FailureReason
+    message: str
+    ok: bool = False
+
+
 @dataclass
 class Evaluation:
     """A report plus what produced it (for the reviewer's report and its pictures)."""
@@ -169,17 +178,24 @@ def evaluate_full(template, params, *, config: FeasibilityConfig | None = None, 
     if build is None:
         build = template.build(params, fidelity=fidelity)
         lap("build")
-    if not build.ok:
-        checks += _skipped(cfg, [c[0] for c in CHECKS[len(checks):]], f"build failed: {build.message}")
-        rep = FeasibilityReport(tuple(checks), pen.UNBUILDABLE_PENALTY + pen.total(checks),
-                                build.reason if build.reason != FailureReason.NONE else FailureReason.BUILD_FAILED,
-                                False, tuple(timings), f"build failed: {build.message}", curve)
-        return Evaluation(rep, kin, build)
-    if meshes is None:
+    if build.ok and meshes is None:
         from gripcad.cad import mesh_parts
 
-        meshes = mesh_parts(build, fidelity)
+        try:
+            meshes = mesh_parts(build, fidelity)
+        except Exception as exc:  # noqa: BLE001 - a solid the mesher cannot handle is an infeasible design
+            build = _Failed(FailureReason.BUILD_FAILED, f"tessellation failed: {type(exc).__name__}: {exc}")
         lap("tessellate")
+    if not build.ok:
+        reason = build.reason if build.reason != FailureReason.NONE else FailureReason.BUILD_FAILED
+        rest = [c[0] for c in CHECKS[len(checks):]]
+        if reason is FailureReason.INVALID_SOLID:  # the kernel itself said a solid is invalid: that check fails
+            checks.append(_check(cfg, "solid_validity", 1.0, f"build: {build.message}"))
+            rest = rest[1:]
+        checks += _skipped(cfg, rest, f"build failed: {build.message}")
+        rep = FeasibilityReport(tuple(checks), pen.UNBUILDABLE_PENALTY + pen.total(checks), reason, False,
+                                tuple(timings), f"build failed: {build.message}", curve)
+        return Evaluation(rep, kin, build)
 
     from gripcad.feasibility import printability as pr
     from gripcad.feasibility.interference import part_geometry

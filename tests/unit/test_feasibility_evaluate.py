@@ -186,3 +186,15 @@ def test_penalty_grows_with_interference():
             for k in (1.3, 3.0, 4.5, 6.0, 8.0, 10.0)]
     assert pens[0] == 0.0
     assert all(b > a for a, b in zip(pens[1:], pens[2:], strict=False)), pens
+
+
+def test_invalid_solid_build_fails_solid_validity_and_skips_the_rest():
+    p = ToyParams()
+    build = SimpleNamespace(ok=False, reason=FailureReason.INVALID_SOLID, message="solid 'base' is not a valid B-rep",
+                            solids={}, parts=(), build_s=0.0)
+    rep = evaluate_full(TOY, p, config=CFG, build=build, meshes={}).report
+    c = rep.check("solid_validity")
+    assert not c.passed and not c.skipped and c.reason is FailureReason.INVALID_SOLID
+    assert rep.reason is FailureReason.INVALID_SOLID and np.isfinite(rep.penalty) and rep.penalty > 50
+    assert all(rep.check(n).skipped for n in ("bed_fit", "min_wall", "self_intersection", "jaw_closure"))
+    assert rep.check("jaw_stroke").passed  # the kinematic checks still ran
