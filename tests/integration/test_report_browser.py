@@ -68,16 +68,20 @@ def _cdp(ws, msg_id, method, params=None, events=None):
             events.append(msg)
 
 
-def test_report_in_headless_chromium(tmp_path):
-    assert CHROMIUM, "chromium is not installed (.ci/apt-packages lists it)"
-    import numpy as np
+_PROBE = """JSON.stringify({
+  images: Array.from(document.images).map(i => [i.complete, i.naturalWidth, i.naturalHeight]),
+  tables: Object.fromEntries(Array.from(document.querySelectorAll('table[data-table]')).map(t =>
+    [t.dataset.table, {columns: Array.from(t.querySelectorAll('thead th')).map(c => c.textContent),
+     rows: Array.from(t.querySelectorAll('tbody tr')).map(r => Array.from(r.cells).map(c => c.textContent))}]))})"""
+
+
+def open_in_chromium(html_path: Path, tmp_path: Path) -> tuple[list[dict], dict, bytes]:
+    """Open ``html_path`` in headless Chromium over the DevTools protocol.
+
+    -> (console/log/exception error events, {"images": [[complete, w, h]], "tables": {...}}, screenshot PNG)."""
     from websockets.sync.client import connect
 
-    data = collect(_run_folder(tmp_path), jaw_gap=(np.linspace(0, 0.8, 20), np.linspace(86, 1.5, 20)))
-    html_path, json_path = write_report(data, tmp_path / "out")
-    doc = json.loads(json_path.read_text())
-    page = html_path.read_text()
-    assert "<script>" not in page and "&lt;b&gt;x&amp;y&lt;/b&gt;" in page  # names are escaped
+    assert CHROMIUM, "chromium is not installed (.ci/apt-packages lists it)"
     profile = tmp_path / "profile"
     proc = subprocess.Popen(
         [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
@@ -101,33 +105,23 @@ def test_report_in_headless_chromium(tmp_path):
             _cdp(ws, next(n), "Page.navigate", {"url": html_path.as_uri()}, events=events)
             while not any(e.get("method") == "Page.loadEventFired" for e in events):
                 events.append(json.loads(ws.recv(timeout=60)))
-            probe = """JSON.stringify({
-              images: Array.from(document.images).map(i => [i.complete, i.naturalWidth, i.naturalHeight]),
-              tables: Object.fromEntries(Array.from(document.querySelectorAll('table[data-table]')).map(t =>
-                [t.dataset.table, {columns: Array.from(t.querySelectorAll('thead th')).map(c => c.textContent),
-                 rows: Array.from(t.querySelectorAll('tbody tr')).map(r =>
-                   Array.from(r.cells).map(c => c.textContent))}]))})"""
-            res = _cdp(ws, next(n), "Runtime.evaluate", {"expression": probe, "returnByValue": True}, events=events)
+            res = _cdp(ws, next(n), "Runtime.evaluate", {"expression": _PROBE, "returnByValue": True}, events=events)
             shot = _cdp(ws, next(n), "Page.captureScreenshot", {"format": "png", "captureBeyondViewport": True},
                         events=events)
     finally:
         proc.terminate()
         proc.wait(timeout=30)
-    png = base64.b64decode(shot["data"])
-    (tmp_path / "report.png").write_bytes(png)
-    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
     errors = [e for e in events if e.get("method") == "Runtime.exceptionThrown"
               or (e.get("method") == "Runtime.consoleAPICalled" and e["params"]["type"] in ("error", "assert"))
               or (e.get("method") == "Log.entryAdded" and e["params"]["entry"]["level"] == "error")]
-    assert errors == []
-    got = json.loads(res["result"]["value"])
-    # convergence, failures, jaw gap: three figures, each decoded by the browser
-    assert len(got["images"]) == len(doc["figures"]) == 3
-    assert all(c and w > 100 and h > 100 for c, w, h in got["images"])
-    assert set(got["tables"]) == set(doc["tables"]) == {
-        "params", "constraints", "table1", "failures", "bom", "reproducibility"}
+    return errors, json.loads(res["result"]["value"]), base64.b64decode(shot["data"])
+
+
+def assert_tables_match(shown_tables: dict, doc: dict) -> None:
+    """Every table cell the browser shows equals the report.json value (numbers to 6 significant digits)."""
+    assert set(shown_tables) == set(doc["tables"])
     for tid, t in doc["tables"].items():
-        shown = got["tables"][tid]
+        shown = shown_tables[tid]
         assert shown["columns"] == t["columns"], tid
         assert len(shown["rows"]) == len(t["rows"]), tid
         for srow, jrow in zip(shown["rows"], t["rows"], strict=True):
@@ -140,7 +134,42 @@ def test_report_in_headless_chromium(tmp_path):
                     assert math.isclose(float(s), j, rel_tol=1e-5), (tid, s, j)
                 else:
                     assert s == j, (tid, s, j)
+
+
+def test_report_in_headless_chromium(tmp_path):
+    import numpy as np
+
+    data = collect(_run_folder(tmp_path), jaw_gap=(np.linspace(0, 0.8, 20), np.linspace(86, 1.5, 20)))
+    html_path, json_path = write_report(data, tmp_path / "out")
+    doc = json.loads(json_path.read_text())
+    page = html_path.read_text()
+    assert "<script>" not in page and "&lt;b&gt;x&amp;y&lt;/b&gt;" in page  # names are escaped
+    errors, got, png = open_in_chromium(html_path, tmp_path)
+    (tmp_path / "report.png").write_bytes(png)
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
+    assert errors == []
+    # convergence, failures, jaw gap: three figures, each decoded by the browser
+    assert len(got["images"]) == len(doc["figures"]) == 3
+    assert all(c and w > 100 and h > 100 for c, w, h in got["images"])
+    assert set(got["tables"]) == {"params", "constraints", "table1", "failures", "bom", "reproducibility"}
+    assert_tables_match(got["tables"], doc)
     t1 = {(r[0], r[1]): r for r in doc["tables"]["table1"]["rows"]}
     assert t1[("E1", "best")][2:5] == [3.2, 2.6, 2.4123456789]
     assert t1[("E1", "top_k")][5:] == [3.90, 2.86, 2.52]  # the paper's Table I beside the run
     assert any("best-grasp pictures" in m for m in doc["missing"])
+
+
+def test_exported_report_of_the_baseline_in_chromium(tmp_path):
+    """The report a real export writes (CAD pictures, constraint pictures, BOM) passes the same browser checks."""
+    from gripcad.export.export import export_design
+    from gripcad.templates import load_template
+
+    tpl = load_template("robotiq_like")
+    export_design(tpl, tpl.PRESETS["baseline"], tmp_path / "out", step=False, robot=False)
+    doc = json.loads((tmp_path / "out" / "report.json").read_text())
+    errors, got, png = open_in_chromium(tmp_path / "out" / "report.html", tmp_path)
+    assert errors == []
+    assert len(got["images"]) == len(doc["figures"]) >= 6  # design, baseline, constraint pictures, jaw gap
+    assert all(c and w > 100 and h > 100 for c, w, h in got["images"])
+    assert_tables_match(got["tables"], doc)
+    assert len(png) > 50_000
