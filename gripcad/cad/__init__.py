@@ -150,8 +150,51 @@ def tessellate_accurate(shape, *, tol_mm: float, ang_rad: float, name: str = "",
     return mesh, tol
 
 
+def brep_bounds_mm(shape) -> np.ndarray:
+    """Tight axis-aligned bounds of the B-rep (2, 3) mm (exact geometry, not control points)."""
+    from OCP.Bnd import Bnd_Box
+    from OCP.BRepBndLib import BRepBndLib
+
+    box = Bnd_Box()
+    BRepBndLib.AddOptimal_s(getattr(shape, "wrapped", shape), box, False, False)
+    x0, y0, z0, x1, y1, z1 = box.Get()
+    return np.array([[x0, y0, z0], [x1, y1, z1]])
+
+
+#: the recipe mesh must match the B-rep bounds to this [mm] (inscribed polygons sit inside the circles by at
+#: most the chord error; anything larger means the recipe and the solid disagree)
+RECIPE_BOUNDS_TOL_MM = 0.05
+
+
+def recipe_mesh(shape, name: str = "") -> PartMesh | None:
+    """The fast mesh of a solid built by gripcad.cad.shapes (its manifold3d recipe), or None when the solid has
+    no recipe or the recipe's mesh disagrees with the B-rep (volume beyond VOLUME_REL_TOL, or bounds)."""
+    recipe = getattr(shape, "_gc_mesh", None)
+    if recipe is None:
+        return None
+    try:
+        man = recipe()
+        mesh = man.to_mesh64() if hasattr(man, "to_mesh64") else man.to_mesh()
+    except Exception:  # noqa: BLE001 - any recipe trouble falls back to the OCP tessellation
+        return None
+    verts = np.asarray(mesh.vert_properties, dtype=np.float64)[:, :3]
+    faces = np.asarray(mesh.tri_verts, dtype=np.int64)
+    pm = PartMesh(name=name, vertices=verts, faces=faces)
+    target = brep_volume_mm3(shape)
+    if len(faces) == 0 or target <= 0 or abs(pm.volume_mm3 / target - 1.0) > VOLUME_REL_TOL:
+        return None
+    bounds = brep_bounds_mm(shape)
+    if np.abs(np.array([verts.min(axis=0), verts.max(axis=0)]) - bounds).max() > RECIPE_BOUNDS_TOL_MM:
+        return None
+    return pm
+
+
 def mesh_part(shape, name: str, fidelity: str = "optimiser") -> PartMesh:
-    """One solid -> PartMesh at the fidelity's tolerances, volume-checked, cached per solid object."""
+    """One solid -> PartMesh at the fidelity's tolerances, volume-checked, cached per solid object.
+
+    Optimiser fidelity first tries the solid's manifold3d recipe (prisms from gripcad.cad.shapes; checked
+    against the B-rep's volume and bounds); print fidelity, and any solid without a matching recipe, goes
+    through OCP's BRepMesh."""
     if fidelity not in TESSELLATION:
         raise ValueError(f"unknown fidelity {fidelity!r}; expected one of {sorted(TESSELLATION)}")
     tol, ang = TESSELLATION[fidelity]
@@ -159,9 +202,11 @@ def mesh_part(shape, name: str, fidelity: str = "optimiser") -> PartMesh:
     if hit is not None and hit[0] is shape and hit[1] == tol and hit[2] == ang:
         m = hit[3]
         return m if m.name == name else PartMesh(name=name, vertices=m.vertices, faces=m.faces)
-    start = _TOL_HINT.get((name, fidelity), tol)
-    mesh, used = tessellate_accurate(shape, tol_mm=start, ang_rad=ang, name=name)
-    _TOL_HINT[(name, fidelity)] = min(tol, used * 1.1)  # next time start from what worked (a hair coarser)
+    mesh = recipe_mesh(shape, name) if fidelity == "optimiser" else None
+    if mesh is None:
+        start = _TOL_HINT.get((name, fidelity), tol)
+        mesh, used = tessellate_accurate(shape, tol_mm=start, ang_rad=ang, name=name)
+        _TOL_HINT[(name, fidelity)] = min(tol, used * 1.1)  # next time start from what worked (a hair coarser)
     if len(_MESH_CACHE) >= _MESH_CACHE_MAX:
         _MESH_CACHE.clear()
     _MESH_CACHE[id(shape)] = (shape, tol, ang, mesh)
@@ -173,5 +218,5 @@ def mesh_parts(build_result: BuildResult, fidelity: str = "optimiser") -> dict[s
     return {name: mesh_part(s, name, fidelity) for name, s in build_result.solids.items()}
 
 
-__all__ = ["BuildResult", "PartMesh", "PartSpec", "TESSELLATION", "VOLUME_REL_TOL", "brep_volume_mm3", "merge_vertices",
-           "mesh_part", "mesh_parts", "tessellate", "tessellate_accurate"]
+__all__ = ["BuildResult", "PartMesh", "PartSpec", "TESSELLATION", "VOLUME_REL_TOL", "brep_bounds_mm", "brep_volume_mm3",
+           "merge_vertices", "mesh_part", "mesh_parts", "recipe_mesh", "tessellate", "tessellate_accurate"]

@@ -6,6 +6,11 @@ half-turn about +z (a proper rigid pose). Lengths mm, angles rad.
 
 Speed: these build prisms straight from wires (``Solid.extrudeLinear``), so a plate with holes costs no
 boolean operation at all; templates combine the rest with ONE multi-tool fuse and ONE multi-tool cut.
+
+Fast meshes: every primitive also attaches to its solid a *mesh recipe* (``solid._gc_mesh``, a callable
+returning a manifold3d Manifold of the same prism, circles as inscribed polygons with chord error
+PRISM_CHORD_MM). ``gripcad.cad.mesh_part`` uses it at optimiser fidelity instead of BRepMesh and cross-checks
+the result against the B-rep (volume and bounding box), falling back to OCP tessellation on any mismatch.
 Imported lazily (cadquery is only imported when a template builds).
 """
 
@@ -15,6 +20,60 @@ import math
 
 import cadquery as cq
 import numpy as np
+
+#: chord error of the polygons standing in for circles in the mesh recipes [mm]: the area error of a circle
+#: of radius r is ~(4/3) chord/r, 0.02 % for a 30 mm gear disc, far below VOLUME_REL_TOL for a whole part.
+PRISM_CHORD_MM = 0.005
+
+
+def _n_seg(r: float) -> int:
+    """Segments of the inscribed polygon of a circle of radius r with chord error PRISM_CHORD_MM."""
+    if r <= PRISM_CHORD_MM * 2:
+        return 12
+    return max(12, int(math.ceil(math.pi / math.acos(1.0 - PRISM_CHORD_MM / r))))
+
+
+def _circle_pts(cx: float, cz: float, r: float, reverse: bool = False) -> np.ndarray:
+    n = _n_seg(r)
+    a = np.arange(n) * (2.0 * math.pi / n)
+    if reverse:
+        a = -a
+    return np.column_stack([cx + r * np.cos(a), cz + r * np.sin(a)])
+
+
+def _signed_area(pts: np.ndarray) -> float:
+    x, z = pts[:, 0], pts[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(z, -1)) - np.dot(np.roll(x, -1), z))
+
+
+def _ccw(pts, want_ccw: bool) -> np.ndarray:
+    pts = np.asarray(pts, dtype=np.float64)
+    return pts if (_signed_area(pts) > 0) == want_ccw else pts[::-1]
+
+
+def _prism_recipe(outer: np.ndarray, holes: list[np.ndarray], frame: str, w0: float, thickness: float):
+    """A callable -> manifold3d.Manifold: the 2-D profile (outer CCW, holes CW) extruded by ``thickness``.
+
+    frame "y": profile (u, v) = (x, z), prism from y = w0 to w0 + thickness; frame "z": (u, v) = (x, y),
+    prism from z = w0 to w0 + thickness.
+    """
+    contours = [_ccw(outer, True)] + [_ccw(h, False) for h in holes]
+
+    def make():
+        import manifold3d as m3
+
+        cs = m3.CrossSection(contours, m3.FillRule.Positive)
+        m = m3.Manifold.extrude(cs, float(thickness))
+        if frame == "y":  # (u, v, w) -> (x = u, y = w0 + t - w, z = v): a proper rotation
+            return m.transform(np.array([[1.0, 0, 0, 0], [0, 0, -1.0, w0 + thickness], [0, 1.0, 0, 0]]))
+        return m.translate((0.0, 0.0, float(w0)))
+
+    return make
+
+
+def _with_recipe(solid, recipe):
+    solid._gc_mesh = recipe
+    return solid
 
 
 def _v(x: float, y: float, z: float) -> cq.Vector:
@@ -52,12 +111,31 @@ def stadium_wire(p0, p1, r: float, y: float) -> cq.Wire:
     return cq.Wire.assembleEdges(edges)
 
 
+def stadium_pts(p0, p1, r: float) -> np.ndarray:
+    """Inscribed polygon (k, 2) of the stadium from p0 to p1 with end radius r (CCW)."""
+    p0 = np.asarray(p0, float)
+    p1 = np.asarray(p1, float)
+    d = p1 - p0
+    length = float(np.hypot(*d))
+    if length < 1e-9:
+        return _circle_pts(p0[0], p0[1], r)
+    base = math.atan2(d[1], d[0])
+    n = max(6, _n_seg(r) // 2)
+    t = np.linspace(-math.pi / 2.0, math.pi / 2.0, n + 1)
+    end1 = p1 + r * np.column_stack([np.cos(base + t), np.sin(base + t)])
+    end0 = p0 + r * np.column_stack([np.cos(base + math.pi + t), np.sin(base + math.pi + t)])
+    return np.concatenate([end1, end0])
+
+
 def link(p0, p1, *, width_mm: float, thickness_mm: float, hole_r_mm: float, holes=None, y_mm: float = 0.0):
     """A stadium-shaped link plate from p0 to p1 ((x, z) mm) with pin holes (default at both ends)."""
     y0 = y_mm - thickness_mm / 2.0
     holes = [tuple(p0), tuple(p1)] if holes is None else [tuple(h) for h in holes]
     inner = [_circle_wire(h[0], h[1], hole_r_mm, y0) for h in holes]
-    return _prism(stadium_wire(p0, p1, width_mm / 2.0, y0), inner, y0, thickness_mm)
+    solid = _prism(stadium_wire(p0, p1, width_mm / 2.0, y0), inner, y0, thickness_mm)
+    recipe = _prism_recipe(stadium_pts(p0, p1, width_mm / 2.0), [_circle_pts(h[0], h[1], hole_r_mm) for h in holes],
+                           "y", y0, thickness_mm)
+    return _with_recipe(solid, recipe)
 
 
 def polygon_plate(points, *, thickness_mm: float, holes=(), hole_r_mm: float = 0.0, y_mm: float = 0.0):
@@ -65,29 +143,39 @@ def polygon_plate(points, *, thickness_mm: float, holes=(), hole_r_mm: float = 0
     y0 = y_mm - thickness_mm / 2.0
     outer = cq.Wire.makePolygon([_v(x, y0, z) for x, z in np.asarray(points, float)], close=True)
     inner = [_circle_wire(h[0], h[1], hole_r_mm, y0) for h in holes]
-    return _prism(outer, inner, y0, thickness_mm)
+    solid = _prism(outer, inner, y0, thickness_mm)
+    recipe = _prism_recipe(np.asarray(points, float), [_circle_pts(h[0], h[1], hole_r_mm) for h in holes], "y", y0,
+                           thickness_mm)
+    return _with_recipe(solid, recipe)
 
 
 def disc(r_mm: float, thickness_mm: float, *, bore_r_mm: float = 0.0, centre=(0.0, 0.0), y_mm: float = 0.0):
     """A disc (or ring with a bore) along y."""
     y0 = y_mm - thickness_mm / 2.0
     inner = [_circle_wire(centre[0], centre[1], bore_r_mm, y0)] if bore_r_mm > 0 else []
-    return _prism(_circle_wire(centre[0], centre[1], r_mm, y0), inner, y0, thickness_mm)
+    solid = _prism(_circle_wire(centre[0], centre[1], r_mm, y0), inner, y0, thickness_mm)
+    holes = [_circle_pts(centre[0], centre[1], bore_r_mm)] if bore_r_mm > 0 else []
+    return _with_recipe(solid, _prism_recipe(_circle_pts(centre[0], centre[1], r_mm), holes, "y", y0, thickness_mm))
 
 
 def cylinder_y(cx: float, cz: float, r_mm: float, length_mm: float, y_mm: float = 0.0) -> cq.Solid:
     """A cylinder along y through (cx, cz), centred on y = y_mm."""
-    return cq.Solid.makeCylinder(float(r_mm), float(length_mm), _v(cx, y_mm - length_mm / 2.0, cz), _v(0, 1, 0))
+    y0 = y_mm - length_mm / 2.0
+    solid = cq.Solid.makeCylinder(float(r_mm), float(length_mm), _v(cx, y0, cz), _v(0, 1, 0))
+    return _with_recipe(solid, _prism_recipe(_circle_pts(cx, cz, r_mm), [], "y", y0, length_mm))
 
 
 def cylinder_z(cx: float, cy: float, r_mm: float, z0: float, z1: float) -> cq.Solid:
     """A cylinder along z through (cx, cy) from z0 to z1."""
-    return cq.Solid.makeCylinder(float(r_mm), float(z1 - z0), _v(cx, cy, z0), _v(0, 0, 1))
+    solid = cq.Solid.makeCylinder(float(r_mm), float(z1 - z0), _v(cx, cy, z0), _v(0, 0, 1))
+    return _with_recipe(solid, _prism_recipe(_circle_pts(cx, cy, r_mm), [], "z", z0, z1 - z0))
 
 
 def box(x0, x1, y0, y1, z0, z1) -> cq.Solid:
     """Axis-aligned box between the given bounds (mm)."""
-    return cq.Solid.makeBox(float(x1 - x0), float(y1 - y0), float(z1 - z0), _v(x0, y0, z0))
+    solid = cq.Solid.makeBox(float(x1 - x0), float(y1 - y0), float(z1 - z0), _v(x0, y0, z0))
+    rect = np.array([[x0, z0], [x1, z0], [x1, z1], [x0, z1]], dtype=np.float64)
+    return _with_recipe(solid, _prism_recipe(rect, [], "y", y0, y1 - y0))
 
 
 def pin(d_mm: float, length_mm: float) -> cq.Solid:
@@ -129,8 +217,10 @@ def gear_outline(teeth: int, module_mm: float, *, pressure_rad: float = math.rad
 def gear(teeth: int, module_mm: float, thickness_mm: float, bore_r_mm: float, *, teeth_geometry: bool):
     """A spur gear along y centred at the origin: involute teeth, or (optimiser fidelity) its pitch disc."""
     if teeth_geometry:
-        return polygon_plate(gear_outline(teeth, module_mm), thickness_mm=thickness_mm, holes=[(0.0, 0.0)],
-                             hole_r_mm=bore_r_mm)
+        g = polygon_plate(gear_outline(teeth, module_mm), thickness_mm=thickness_mm, holes=[(0.0, 0.0)],
+                          hole_r_mm=bore_r_mm)
+        del g._gc_mesh  # print fidelity: meshed by OCP like every exported part
+        return g
     return disc(module_mm * teeth / 2.0, thickness_mm, bore_r_mm=bore_r_mm)
 
 
@@ -166,14 +256,34 @@ def fuse(first, *others, glue: bool = False):
         return first
     fused = _bop(BRepAlgoAPI_Fuse(), first, others, glue=glue)
     # glued solids keep their (split) faces: unifying them costs as much as the fuse and changes nothing
-    return fused if glue else fused.clean()
+    fused = fused if glue else fused.clean()
+    recipes = [getattr(x, "_gc_mesh", None) for x in (first, *others)]
+    if all(r is not None for r in recipes):
+        def make():
+            import manifold3d as m3
+
+            return m3.Manifold.batch_boolean([r() for r in recipes], m3.OpType.Add)
+
+        _with_recipe(fused, make)
+    return fused
 
 
 def cut(body, *tools):
     """One multi-tool boolean cut."""
     from OCP.BRepAlgoAPI import BRepAlgoAPI_Cut
 
-    return _bop(BRepAlgoAPI_Cut(), body, tools) if tools else body
+    if not tools:
+        return body
+    out = _bop(BRepAlgoAPI_Cut(), body, tools)
+    recipes = [getattr(x, "_gc_mesh", None) for x in (body, *tools)]
+    if all(r is not None for r in recipes):
+        def make():
+            import manifold3d as m3
+
+            return recipes[0]() - m3.Manifold.batch_boolean([r() for r in recipes[1:]], m3.OpType.Add)
+
+        _with_recipe(out, make)
+    return out
 
 
 def rect_plate(x0, x1, z0, z1, *, y0: float, y1: float, holes=(), hole_r_mm: float = 0.0, rect_holes=()):
@@ -183,14 +293,21 @@ def rect_plate(x0, x1, z0, z1, *, y0: float, y1: float, holes=(), hole_r_mm: flo
     inner = [_circle_wire(h[0], h[1], hole_r_mm, y0) for h in holes]
     inner += [cq.Wire.makePolygon([_v(a, y0, c), _v(b, y0, c), _v(b, y0, d), _v(a, y0, d)], close=True)
               for a, b, c, d in rect_holes]
-    return _prism(outer, inner, y0, y1 - y0)
+    solid = _prism(outer, inner, y0, y1 - y0)
+    pr = [_circle_pts(h[0], h[1], hole_r_mm) for h in holes]
+    pr += [np.array([[a, c], [b, c], [b, d], [a, d]], dtype=np.float64) for a, b, c, d in rect_holes]
+    outer_pts = np.array([[x0, z0], [x1, z0], [x1, z1], [x0, z1]], dtype=np.float64)
+    return _with_recipe(solid, _prism_recipe(outer_pts, pr, "y", y0, y1 - y0))
 
 
 def z_plate(x0, x1, y0, y1, *, z0: float, z1: float, holes=(), hole_r_mm: float = 0.0):
     """A z-prism from z0 to z1 of the x-y rectangle [x0, x1] x [y0, y1] with round holes ((x, y) centres)."""
     outer = cq.Wire.makePolygon([_v(x0, y0, z0), _v(x1, y0, z0), _v(x1, y1, z0), _v(x0, y1, z0)], close=True)
     inner = [cq.Wire.makeCircle(float(hole_r_mm), _v(h[0], h[1], z0), _v(0, 0, 1)) for h in holes]
-    return cq.Solid.extrudeLinear(outer, inner, _v(0, 0, z1 - z0))
+    solid = cq.Solid.extrudeLinear(outer, inner, _v(0, 0, z1 - z0))
+    outer_pts = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], dtype=np.float64)
+    return _with_recipe(solid, _prism_recipe(outer_pts, [_circle_pts(h[0], h[1], hole_r_mm) for h in holes], "z",
+                                             z0, z1 - z0))
 
 
 def single_solid(shape) -> cq.Shape:
@@ -198,4 +315,5 @@ def single_solid(shape) -> cq.Shape:
     solids = shape.Solids()
     if len(solids) != 1:
         raise ValueError(f"expected one solid, got {len(solids)}")
-    return solids[0]
+    recipe = getattr(shape, "_gc_mesh", None)
+    return _with_recipe(solids[0], recipe) if recipe is not None else solids[0]
