@@ -289,7 +289,6 @@ def _run_and_write(args, opts, problem, config, x0, executor, run_dir, resume, t
     info("writing the winner's parts, constraint report and Table I", quiet=args.quiet)
     files = [outputs.write_best_params(run_dir, tpl, best_params,
                                        header=f"gripcad design winner: {' '.join(_equivalent_command(opts))}")]
-    files += outputs._write_parts(run_dir, tpl, best_params)
     report, rep_files = outputs._constraint_report(run_dir, tpl, best_params)
     files += rep_files
     parallel = outputs._parallel_jaw(problem.objects, problem.grasp)
@@ -310,12 +309,22 @@ def _run_and_write(args, opts, problem, config, x0, executor, run_dir, resume, t
         "n_evaluated": result.n_evaluated,
         "cache_hits": result.nfev - result.n_evaluated,
         "reasons": result.reasons,
-        "timings_s": {"optimise_wall": result.elapsed_s, "command_wall": time.perf_counter() - t_start,
-                      "optimise_this_session": t_opt, "stages_summed": outputs.stage_totals(lines)},
+        "timings_s": {"optimise_wall": result.elapsed_s, "optimise_this_session": t_opt,
+                      "stages_summed": outputs.stage_totals(lines)},
         "best": best.to_json(),
         "winner_feasible_on_export": bool(report.feasible),
-        "files": [p.name for p in files] + ["checkpoint.json", "run.json"],
+        "winner_export_reason": report.reason.value,
+        "files": sorted([p.name for p in files] + ["checkpoint.json", "run.json"]),
     }
+    atomic.write_json(run_dir / "run.json", outputs.json_safe(run_json))  # the design report reads it
+    info("exporting the winner (print STLs, 3MF, STEP, BOM, robot files, design report)", quiet=args.quiet)
+    t_exp = time.perf_counter()
+    exported, warnings = outputs._export(run_dir, tpl, best_params, problem.objects, problem.grasp,
+                                         log=lambda m: info(m, quiet=args.quiet))
+    run_json["files"] = sorted(set(run_json["files"]) | set(exported))
+    run_json["export_warnings"] = warnings
+    run_json["timings_s"]["export_s"] = time.perf_counter() - t_exp
+    run_json["timings_s"]["command_wall"] = time.perf_counter() - t_start
     atomic.write_json(run_dir / "run.json", outputs.json_safe(run_json))
     info(f"best objective {best.objective:.6g} ({best.reason.value}); winner feasible on re-check: "
          f"{report.feasible}; optimised >= baseline: {table['optimised_objective_at_least_baseline']}",

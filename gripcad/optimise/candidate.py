@@ -137,7 +137,22 @@ def _feasibility(template, params):
     """
     from gripcad import feasibility
 
+    _forget_history_dependent_state()
     return feasibility.evaluate_full(template, params, fidelity="optimiser")
+
+
+def _forget_history_dependent_state() -> None:
+    """A candidate's result must be a pure function of its params, or the same seed would not give the same run
+    on 1, 2 or N workers, nor after a resume. ``gripcad.cad.mesh_parts`` keeps a per-process *starting*
+    tessellation tolerance per part learnt from earlier parts (``_TOL_HINT``), so a mesh (and its grasp scores)
+    depended on which candidates that process had meshed before. Forgetting the hint before each candidate
+    restores purity (every cached mesh is then also made from the same start). Remove this once gripcad.cad
+    makes the hint order-independent."""
+    from gripcad import cad
+
+    hint = getattr(cad, "_TOL_HINT", None)
+    if isinstance(hint, dict):
+        hint.clear()
 
 
 #: feasibility timing stages that are CAD work (the rest count as checks)

@@ -7,7 +7,9 @@ given once at construction and shipped to each worker once:
 * :class:`PoolExecutor` - ``concurrent.futures.ProcessPoolExecutor``; the problem travels in the worker
   initializer (once per worker process). Workers ignore SIGINT so Ctrl-C reaches only the driver.
 * :class:`DaskExecutor` - ``distributed.Client(address)``; the problem is ``scatter(broadcast=True)``-ed once and
-  each task gets ``retries`` so a lost worker costs a retry, not the run.
+  each task gets ``retries`` so a lost worker costs a retry, not the run. Start the workers with one thread each
+  (``dask worker tcp://HOST:PORT --nthreads 1 --nworkers N``): the CAD kernel and the template/CAD caches are
+  per-process state, not thread-safe.
 
 Results depend only on the candidate, never on where it ran, so the run is the same for any executor.
 """

@@ -52,20 +52,36 @@ def _write_parts(run_dir: Path, tpl, params) -> list[Path]:
 
 
 def _constraint_report(run_dir: Path, tpl, params) -> tuple[object, list[Path]]:
-    """Adapter: re-check the winner and write ``constraints.json`` (+ ``.html`` when the report writer exists)."""
+    """Adapter: re-check the winner on its print-fidelity solids (every check, none skipped) and write
+    ``constraints.json`` + ``constraints.html`` with the feasibility engineer's report writer."""
     from gripcad import feasibility
+    from gripcad.optimise.candidate import _forget_history_dependent_state
+    from gripcad.report import constraints as report_mod
 
-    report = feasibility.evaluate(tpl, params, fidelity=EXPORT_FIDELITY, full=True)
-    paths = [run_dir / "constraints.json"]
-    atomic.write_json(paths[0], json_safe(report.as_dict()))
+    _forget_history_dependent_state()
+    ev = feasibility.evaluate_full(tpl, params, fidelity=EXPORT_FIDELITY, full=True)
+    paths = report_mod.write_report(run_dir, ev, template_name=tpl.NAME, params=params)
+    return ev.report, [Path(p) for p in paths]
+
+
+def _export(run_dir: Path, tpl, params, objects, grasp: GraspSettings, log=None):
+    """Adapter: the export engineer's ``export_design`` into the run folder (print STLs, 3MF plate, STEP, BOM,
+    URDF/MJCF, design report). Returns (files relative to run_dir, warnings). The feasibility re-check is done
+    once, by :func:`_constraint_report`. If the export refuses the design (ExportError), the winner's printed
+    parts are still written as plain STLs so the run's result is never lost."""
+    from gripcad.errors import UserError
+    from gripcad.export.export import export_design
+    from gripcad.grasp.config import GraspConfig
+
+    cfg = GraspConfig(n_grasps=grasp.n_grasps, top_k=min(grasp.top_k, grasp.n_grasps), metric=grasp.metric,
+                      seed=grasp.seed)
     try:
-        from gripcad.report import constraints as report_mod
-    except ImportError:
-        return report, paths
-    html = run_dir / "constraints.html"
-    report_mod.write_html(html, report)
-    paths.append(html)
-    return report, paths
+        res = export_design(tpl, params, run_dir, run_dir=run_dir, check_feasibility=False, objects=objects,
+                            grasp_config=cfg, log=log)
+    except UserError as exc:
+        files = [p.name for p in _write_parts(run_dir, tpl, params)]
+        return files, [f"export refused the winner ({exc}); wrote plain part STLs instead"]
+    return list(res.files), list(res.warnings)
 
 
 def json_safe(obj):

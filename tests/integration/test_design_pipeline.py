@@ -14,6 +14,21 @@ TINY = ["--objects", "E1", "--grasps", "4", "--top-k", "1", "--generations", "2"
         "--workers", "1", "--quiet"]
 
 
+def _fresh_process():
+    """Make this process look like a new one to the next CLI run (in real use every run is its own process).
+
+    The CAD boundary shares cached solids between fidelities and OCC stores a triangulation inside a shape, so
+    the previous run's print-fidelity export would otherwise change this run's optimiser meshes."""
+    from gripcad import cad
+    from gripcad.optimise import cache
+    from gripcad.templates import load_template
+
+    cache._WORKER_CACHES.clear()
+    for name in ("_MESH_CACHE", "_TOL_HINT"):
+        getattr(cad, name, {}).clear()
+    getattr(load_template("robotiq_like"), "_FIXED_CACHE", {}).clear()
+
+
 def _signature(run_dir):
     """What must be identical between the two runs: winner, trajectory and every evaluated candidate."""
     run = json.loads((run_dir / "run.json").read_text())
@@ -26,7 +41,7 @@ def _signature(run_dir):
 @pytest.mark.slow
 @pytest.mark.egad
 def test_interrupt_resume_equals_uninterrupted_and_outputs(tmp_path, egad_dir, capsys, monkeypatch):
-    from gripcad.optimise import cache, candidate
+    from gripcad.optimise import candidate
 
     egad = ["--egad-dir", str(egad_dir)]
     code_full = main(["design", *TINY, *egad, "--out", str(tmp_path / "a"), "--run-name", "r"])
@@ -34,7 +49,7 @@ def test_interrupt_resume_equals_uninterrupted_and_outputs(tmp_path, egad_dir, c
     assert code_full in (0, 3)  # 3: honest "no feasible winner" at this tiny size
     full_dir = tmp_path / "a" / "stl" / "r"
 
-    cache._WORKER_CACHES.clear()  # the second run starts like a fresh process
+    _fresh_process()
     real = candidate.DesignProblem.evaluate
     calls = {"n": 0}
 
@@ -58,16 +73,17 @@ def test_interrupt_resume_equals_uninterrupted_and_outputs(tmp_path, egad_dir, c
     assert main(["design", "--resume", str(run_dir), "--seed", "5", "--quiet"]) == 2
     assert "checkpoint was made with seed=0" in capsys.readouterr().err
 
-    cache._WORKER_CACHES.clear()
+    _fresh_process()
     assert main(["design", "--resume", str(run_dir), *egad, "--quiet"]) == code_full
     capsys.readouterr()
     assert _signature(run_dir) == _signature(full_dir)
 
     # the same run on a Dask cluster (LocalCluster on 127.0.0.1, via --scheduler) ends in the same place
     distributed = pytest.importorskip("distributed")
-    cache._WORKER_CACHES.clear()
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, protocol="tcp",
-                                  host="127.0.0.1", dashboard_address=None) as cluster:
+    _fresh_process()
+    # worker processes with one thread each: the CAD kernel's per-process state is not thread-safe
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                  dashboard_address=None) as cluster:
         i = TINY.index("--workers")
         tiny_dask = TINY[:i] + TINY[i + 2:]
         code = main(["design", *tiny_dask, *egad, "--out", str(tmp_path / "c"), "--run-name", "r",
@@ -79,8 +95,8 @@ def test_interrupt_resume_equals_uninterrupted_and_outputs(tmp_path, egad_dir, c
 
     # the run folder
     names = {p.name for p in run_dir.iterdir()}
-    for f in ("best_params.toml", "constraints.json", "evaluation.json", "history.jsonl", "convergence.png",
-              "run.json", "checkpoint.json"):
+    for f in ("best_params.toml", "constraints.json", "constraints.html", "evaluation.json", "history.jsonl",
+              "convergence.png", "run.json", "checkpoint.json"):
         assert f in names, f
     from gripcad import params as params_mod
     from gripcad.templates import load_template
@@ -98,7 +114,7 @@ def test_interrupt_resume_equals_uninterrupted_and_outputs(tmp_path, egad_dir, c
     assert (run_dir / "convergence.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     from gripcad.export.stl import check_stl_file
 
-    stls = sorted(run_dir.glob("*.stl"))
+    stls = sorted(run_dir.glob("print/*.stl")) or sorted(run_dir.glob("*.stl"))  # export_design, or fallback
     assert stls, "no parts exported"
     for p in stls:
         chk = check_stl_file(p)
