@@ -161,9 +161,17 @@ def bench_pipeline(quick: bool, egad_dir) -> dict:
     scale = PAPER_GRASPS / grasps
     per_500 = (per["build_s"] + per["checks_s"] + per["overhead_s"]
                + (per["closing_s"] + per["metric_s"]) * scale)
+    # a feasible candidate is the expensive kind (grasps are skipped for infeasible ones); DE's population
+    # turns mostly feasible, so the all-feasible figure is the honest upper bound
+    if feas:
+        f_grasp = sum(r.timings.closing_s + r.timings.metric_s for r in feas) / len(feas)
+        f_cad = sum(r.timings.build_s + r.timings.checks_s for r in feas) / len(feas)
+        feasible_500 = f_cad + f_grasp * scale
+    else:
+        feasible_500 = float("nan")
     return {"available": True, "grasps": grasps, "candidates": len(xs), "feasible": len(feas),
             "per_candidate_s": per, "wall_per_candidate_s": wall / len(xs), "evals_per_s_serial": len(xs) / wall,
-            "per_candidate_500_grasps_s": per_500,
+            "per_candidate_500_grasps_s": per_500, "per_feasible_candidate_500_grasps_s": feasible_500,
             "baseline_objective": results[0].objective, "warmup_s": t_warm,
             "reasons": sorted({r.reason.value for r in results})}
 
@@ -183,6 +191,9 @@ def main(argv=None) -> int:
         print(f"dask: {1e3 * ex['dask_overhead_per_generation_s']:.1f} ms extra per generation of {PAPER_POP} "
               f"near-free tasks vs the pool; busy generation {ex['dask_generation_busy_s']:.3f} s "
               f"(efficiency {100 * ex['dask_efficiency']:.1f} %)")
+    if "pool_generation_free_s" in ex:
+        print(f"pool: {1e3 * ex['pool_generation_free_s']:.1f} ms per generation of {PAPER_POP} near-free tasks "
+              f"(its own overhead; wall efficiency above also depends on the other load on this shared machine)")
     pipe = bench_pipeline(a.quick, a.egad_dir)
     head = {"pool_efficiency_2w": round(ex["pool_efficiency"], 3), "pool_speedup": round(ex["pool_speedup"], 3),
             "dask_overhead_per_generation_s": round(ex.get("dask_overhead_per_generation_s", float("nan")), 4),
@@ -197,6 +208,17 @@ def main(argv=None) -> int:
         print(f"paper scale: {n_evals} evaluations x {pipe['per_candidate_500_grasps_s']:.3f} s / "
               f"({a.workers} workers x {100 * ex['pool_efficiency']:.0f} %) = {paper_s / 60:.1f} min "
               f"(target {TARGET_S / 60:.0f} min; ratio {paper_s / TARGET_S:.2f}; no cache hits assumed)")
+        if pipe["per_feasible_candidate_500_grasps_s"] == pipe["per_feasible_candidate_500_grasps_s"]:
+            up = n_evals * pipe["per_feasible_candidate_500_grasps_s"] / (a.workers * ex["pool_efficiency"])
+            print(f"paper scale if every candidate were feasible: {pipe['per_feasible_candidate_500_grasps_s']:.3f} s "
+                  f"each -> {up / 60:.1f} min (ratio {up / TARGET_S:.2f}); the target needs <= "
+                  f"{TARGET_S * a.workers / n_evals:.3f} s per candidate on {a.workers} workers")
+            head["paper_scale_all_feasible_min"] = round(up / 60, 2)
+        if "pool_generation_free_s" in ex:  # load-independent bound from the pool's own per-generation overhead
+            work = PAPER_POP * pipe["per_candidate_500_grasps_s"] / a.workers
+            head["pool_efficiency_bound_real"] = round(work / (work + ex["pool_generation_free_s"]), 4)
+            print(f"pool overhead vs a real generation ({work:.1f} s of work per worker): efficiency bound "
+                  f"{100 * head['pool_efficiency_bound_real']:.2f} % on idle cores")
         head.update({"evals_per_s_2w": round(a.workers * ex["pool_efficiency"] / pipe["per_candidate_500_grasps_s"],
                                              3),
                      "paper_scale_min": round(paper_s / 60, 2), "paper_target_ratio": round(paper_s / TARGET_S, 3),
@@ -204,6 +226,8 @@ def main(argv=None) -> int:
     else:
         print(f"pipeline: not measured ({pipe['missing']})")
     head["bench_s"] = round(time.perf_counter() - t0, 1)
+    head["load_avg_1min"] = round(os.getloadavg()[0], 2)  # the machine is shared: efficiency needs idle cores
+    print(f"load average during the bench: {head['load_avg_1min']} on {os.cpu_count()} cores")
     print(json.dumps(head, allow_nan=False if all(v == v for v in head.values() if isinstance(v, float)) else True))
     return 0
 
