@@ -184,7 +184,7 @@ def main(argv=None) -> int:
     t_model, model = _time(lambda: closing.build_model(kin, meshes, cfg), 2)
     print(f"design model (pose tables, probes): {t_model * 1e3:.0f} ms per design")
     head["model_ms"] = round(t_model * 1e3, 1)
-    agree_q, agree_v, q_rel = [], [], []
+    agree_q, agree_r, agree_v, q_rel = [], [], [], []
     rates, rates_m, rates_ref = [], [], []
     for name in ("E1", "F1"):
         obj = load_object(name, egad_dir=args.egad_dir)
@@ -213,6 +213,10 @@ def main(argv=None) -> int:
         ref_qd = np.degrees(np.array([[st[2] for st in s] for s in ref_states]))
         ref_qs = np.degrees(np.array([[st[1] for st in s] for s in ref_states]))
         ok_angle = np.all((np.abs(ours_qd - ref_qd) <= 1.0) & (np.abs(ours_qs - ref_qs) <= 1.0), axis=1)
+        # the reference stops at the first 1-degree step in collision, so its angle overshoots the true contact
+        # by [0, 1) deg: ours is consistent with it when ref - 1 deg - 0.5 deg <= ours <= ref + 0.5 deg
+        lo_ok = lambda o, r: (o >= r - 1.5) & (o <= r + 0.5)  # noqa: E731
+        ok_res = np.all(lo_ok(ours_qd, ref_qd) & lo_ok(ours_qs, ref_qs), axis=1)
         ours_valid = closed.mode[:n_ref] < 2
         ref_valid = np.array([all(st[0] in ("pinch", "encompassing") for st in s) for s in ref_states])
         # Q of the reference: its own contacts, same metric, same top-k rule (over the same n_ref samples)
@@ -231,6 +235,7 @@ def main(argv=None) -> int:
         q_ref = float(np.mean(np.sort(ref_scores)[:k]))
         rel = abs(q_ours - q_ref) / q_ref if math.isfinite(q_ref) else math.nan
         agree_q.append(float(ok_angle.mean()))
+        agree_r.append(float(ok_res.mean()))
         agree_v.append(float(np.mean(ours_valid == ref_valid)))
         q_rel.append(rel)
         rates.append(rate)
@@ -241,12 +246,15 @@ def main(argv=None) -> int:
               f"sampling+closing+contacts end to end {len(poses) / t_select:,.0f} grasps/s")
         print(f"{name}: reference (1 deg, fcl per link per step) {rate_ref:,.1f} grasps/s -> ours/ref "
               f"{rate / rate_ref:,.1f}x")
-        print(f"{name}: agreement on {n_ref} grasps: angles within 1 deg {100 * ok_angle.mean():.1f} %, valid verdict "
+        print(f"{name}: agreement on {n_ref} grasps: angles within 1 deg {100 * ok_angle.mean():.1f} % (consistent "
+              "with "
+              f"the reference's 1-deg resolution: {100 * ok_res.mean():.1f} %), valid verdict "
               f"{100 * np.mean(ours_valid == ref_valid):.1f} %, top-{k} Q ours {q_ours:.3f} N vs ref {q_ref:.3f} N "
               f"({100 * rel:.1f} %)")
         head[name] = {"grasps_per_s": round(rate), "grasps_per_s_with_metric": round(rate_m),
                       "reference_grasps_per_s": round(rate_ref, 2), "ratio_vs_reference": round(rate / rate_ref, 1),
                       "angles_within_1deg": round(float(ok_angle.mean()), 4),
+                      "angles_within_ref_resolution": round(float(ok_res.mean()), 4),
                       "verdict_agreement": round(float(np.mean(ours_valid == ref_valid)), 4),
                       "q_ours": round(q_ours, 4), "q_ref": round(q_ref, 4), "q_rel_diff": round(rel, 4),
                       "sdf_build_s": round(t_sdf, 2)}
@@ -282,7 +290,8 @@ def main(argv=None) -> int:
     print(f"peak RSS {rss_mb:.0f} MiB")
     head.update({"grasps_per_s": round(min(rates)), "grasps_per_s_with_metric": round(min(rates_m)),
                  "ratio_vs_reference": round(min(r / q for r, q in zip(rates, rates_ref, strict=True)), 1),
-                 "angles_within_1deg": round(min(agree_q), 4), "verdict_agreement": round(min(agree_v), 4),
+                 "angles_within_1deg": round(min(agree_q), 4),
+                 "angles_within_ref_resolution": round(min(agree_r), 4), "verdict_agreement": round(min(agree_v), 4),
                  "q_rel_diff_max": round(max(q_rel), 4), "peak_rss_mib": round(rss_mb)})
     sys.stdout.write(json.dumps(head) + "\n")
     return 0

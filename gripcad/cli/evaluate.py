@@ -141,7 +141,7 @@ def run(args) -> int:
         raise EvaluateError("--grasps and --top-k must be positive integers")
     if args.top_k > args.grasps:
         raise EvaluateError(f"--top-k {args.top_k} exceeds --grasps {args.grasps}")
-    quiet = bool(args.json)
+    quiet = False  # progress and info go to stderr, so --json keeps stdout clean anyway
     opts = object_options(args)
     cfg = GraspConfig(n_grasps=args.grasps, top_k=args.top_k, metric=args.metric, seed=args.seed,
                       include_palm=args.include_palm)

@@ -1,0 +1,74 @@
+"""`gripcad evaluate` end to end: Table I on E1 and F1 for the parallel jaw and the baseline adaptive gripper."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from gripcad.cli import main
+
+GRIPPERS = ["baxter_parallel", "robotiq_like:baseline"]
+
+
+@pytest.fixture(scope="module")
+def table_run(tmp_path_factory, egad_dir):
+    out = tmp_path_factory.mktemp("evaluate")
+    args = ["evaluate", "--objects", "E1", "F1", "--grippers", *GRIPPERS, "--grasps", "80", "--seed", "3",
+            "--egad-dir", str(egad_dir), "--out", str(out)]
+    return out, args
+
+
+def test_table_one_end_to_end_and_reproducible(table_run, capsys, monkeypatch):
+    out, args = table_run
+    assert main([*args, "--json"]) == 0
+    cap = capsys.readouterr()
+    doc = json.loads(cap.out)  # the only thing on stdout
+    assert doc["objects"] == ["E1", "F1"] and doc["grippers"] == GRIPPERS
+    for o in ("E1", "F1"):
+        for g in GRIPPERS:
+            c = doc["table"][o][g]
+            assert c["n_samples"] == 80
+            assert math.isfinite(c["best"]) and math.isfinite(c["top_k"])
+            # a hold needs at least m g / sqrt(1 + mu^2) of normal force; real grasps here are 2-6 N
+            assert 2.19 <= c["best"] <= c["top_k"] < 20.0
+            assert sum(c["fractions"].values()) == pytest.approx(1.0)
+        # the parallel jaw has no proximal link: it can never encompass
+        assert doc["table"][o]["baxter_parallel"]["fractions"]["encompassing"] == 0.0
+        assert doc["table"][o]["robotiq_like:baseline"]["fractions"]["encompassing"] > 0.0
+    assert "[" in cap.err  # progress bar on stderr
+    files = {p.name for p in out.iterdir()}
+    assert {"table.json", "table.csv", "best_E1_baxter_parallel.png", "best_F1_robotiq_like_baseline.png"} <= files
+    assert (out / "best_E1_robotiq_like_baseline.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    csv = (out / "table.csv").read_text().splitlines()
+    assert len(csv) == 1 + 4 and csv[0].startswith("object,gripper,metric,best,top_k")
+    assert json.loads((out / "table.json").read_text())["table"] == doc["table"]
+    # same seed -> exactly the same table (timings aside); the text table prints Table I rows.
+    # As in a new process: gripcad.cad warm-starts each part's tessellation from the deflection that worked
+    # last time (_TOL_HINT), so a second in-process build meshes the base differently and moves its probe points.
+    import gripcad.cad
+    import gripcad.templates
+
+    monkeypatch.setattr(gripcad.templates, "_CACHE", {})
+    monkeypatch.setattr(gripcad.cad, "_TOL_HINT", {})
+    monkeypatch.setattr(gripcad.cad, "_MESH_CACHE", {})
+    assert main([*args, "--no-pictures"]) == 0
+    text = capsys.readouterr().out
+    assert "Best E1" in text and "Top 5 F1" in text
+    again = json.loads((out / "table.json").read_text())
+    strip = lambda t: {o: {g: {k: v for k, v in c.items() if k != "time_s"} for g, c in r.items()}  # noqa: E731
+                       for o, r in t.items()}
+    assert strip(again["table"]) == strip(doc["table"])
+
+
+def test_user_errors_are_one_line_and_write_nothing(tmp_path, egad_dir, capsys):
+    out = tmp_path / "out"
+    rc = main(["evaluate", "--objects", "E1", "--grippers", "robotiq_like:nosuchpreset", "--grasps", "10",
+               "--egad-dir", str(egad_dir), "--out", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "nosuchpreset" in err[0]
+    assert not out.exists()
+    rc = main(["evaluate", "--objects", "E1", "--grippers", "robotiq_like", "--grasps", "5", "--top-k", "9",
+               "--egad-dir", str(egad_dir), "--out", str(out)])
+    assert rc == 2 and not out.exists()
