@@ -447,11 +447,14 @@ def build(p: Params, *, fidelity: str = "optimiser") -> BuildResult:
                            build_s=time.perf_counter() - t0)
     for name, s in solids.items():
         # prisms extruded from closed wires are valid by construction (tests check every part of 200 random
-        # designs); boolean results and solids not yet checked are B-rep checked here
-        cached = _FIXED_CACHE.get(_VALIDATED.get(id(s), ()), None) is s
-        if not cached and name in _BOOLEAN_PARTS and not s.isValid():
-            return BuildResult(False, FailureReason.INVALID_SOLID, f"solid '{name}' is not a valid B-rep",
-                               solids=solids, parts=parts, build_s=time.perf_counter() - t0)
+        # designs); boolean results are B-rep checked here, once per solid object
+        if name in _BOOLEAN_PARTS and _VALIDATED.get(id(s)) is not s:
+            if not s.isValid():
+                return BuildResult(False, FailureReason.INVALID_SOLID, f"solid '{name}' is not a valid B-rep",
+                                   solids=solids, parts=parts, build_s=time.perf_counter() - t0)
+            if len(_VALIDATED) > 512:
+                _VALIDATED.clear()
+            _VALIDATED[id(s)] = s
     return BuildResult(True, FailureReason.NONE, "", solids=solids, parts=parts, build_s=time.perf_counter() - t0)
 
 
@@ -459,20 +462,15 @@ _FIXED_CACHE: dict[tuple, object] = {}
 
 
 _BOOLEAN_PARTS = frozenset({"base", "follower", "follower_left", "follower_right", "servo", "adapter"})
-_VALIDATED: dict[int, tuple] = {}  # id(solid) -> its cache key, for solids already checked with isValid()
+_VALIDATED: dict[int, object] = {}  # id(solid) -> solid, for boolean results already checked with isValid()
 
 
 def _cached(key: tuple, make):
-    """Per-process cache for solids that depend only on the params they read (key = those values). A cached
-    solid is B-rep-checked once, when it is made."""
+    """Per-process cache for solids that depend only on the params they read (key = those values)."""
     if key not in _FIXED_CACHE:
         if len(_FIXED_CACHE) > 256:
             _FIXED_CACHE.clear()
-            _VALIDATED.clear()
-        solid = make()
-        _FIXED_CACHE[key] = solid
-        if solid.isValid():
-            _VALIDATED[id(solid)] = key
+        _FIXED_CACHE[key] = make()
     return _FIXED_CACHE[key]
 
 
