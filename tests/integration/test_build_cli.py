@@ -96,3 +96,22 @@ def test_template_show_text_and_unknown_template(capsys):
     assert "slot_offset_mm" in out and "mm" in out
     assert main(["template", "show", "robotiq"]) == 2
     assert "did you mean 'robotiq_like'" in capsys.readouterr().err
+
+
+def test_build_a_user_template_by_path_and_asymmetric_params(tmp_path, capsys):
+    import shutil
+
+    src = load_template("baxter_parallel").__file__
+    mine = tmp_path / "my_gripper"
+    mine.mkdir()
+    shutil.copy(src, mine / "template.py")
+    out = tmp_path / "mine_out"
+    assert main(["build", "--template", str(mine), "--out", str(out), "--fidelity", "optimiser", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["template"] == "baxter_parallel"
+    f = tmp_path / "asym.toml"
+    f.write_text("proximal_left_mm = 50.0\nproximal_right_mm = 60.0\ndistal_right_mm = 45.0\n")
+    out2 = tmp_path / "asym_out"
+    assert main(["build", "--params", str(f), "--out", str(out2), "--fidelity", "optimiser", "--json"]) == 0
+    parts = {r["name"] for r in json.loads(capsys.readouterr().out)["parts"]}
+    assert {"spring_link_left", "spring_link_right", "follower_left", "follower_right"} <= parts
+    assert (out2 / "spring_link_left.stl").is_file() and (out2 / "assembly.step").is_file()
