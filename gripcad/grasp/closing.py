@@ -154,10 +154,28 @@ def _box_corners(v: np.ndarray) -> np.ndarray:
 
 def _speed(tables: np.ndarray, verts: np.ndarray, dq: float) -> float:
     """Max |dx/dq| (mm/rad) of verts (v, 3) over consecutive poses (rows, n, 3, 4) along the state axis."""
-    x = tables[..., :3, :3] @ verts.T + tables[..., :3, 3:4]          # (rows, n, 3, v)
-    d = np.linalg.norm(np.diff(x, axis=1), axis=2)
-    d = d[np.isfinite(d)]
-    return float(d.max()) / dq if d.size else 0.0
+    t = np.ascontiguousarray(tables.reshape(-1, tables.shape[-3], 3, 4))
+    return _speed_nb(t, np.ascontiguousarray(verts, dtype=np.float64)) / dq
+
+
+@nb.njit(cache=True)
+def _speed_nb(tables, verts):
+    best = 0.0
+    for r in range(tables.shape[0]):
+        for j in range(tables.shape[1] - 1):
+            a = tables[r, j]
+            b = tables[r, j + 1]
+            if not (np.isfinite(a[0, 0]) and np.isfinite(b[0, 0])):
+                continue
+            for v in range(verts.shape[0]):
+                d2 = 0.0
+                for i in range(3):
+                    xa = a[i, 0] * verts[v, 0] + a[i, 1] * verts[v, 1] + a[i, 2] * verts[v, 2] + a[i, 3]
+                    xb = b[i, 0] * verts[v, 0] + b[i, 1] * verts[v, 1] + b[i, 2] * verts[v, 2] + b[i, 3]
+                    d2 += (xb - xa) ** 2
+                if d2 > best:
+                    best = d2
+    return np.sqrt(best)
 
 
 def build_model(kin, part_meshes: dict, config) -> ClosingModel:
@@ -341,7 +359,8 @@ def _sdf_tf(vals, org, h, m, p):
 
 @nb.njit(cache=True)
 def _inst_clearance(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, i, m, tol):
-    """Lower bound of the clearance of instance i at pose m; exact (min over probe points) when <= tol."""
+    """Lower bound of the clearance of instance i at pose m; when it is <= tol, the SDF of a probe point that is
+    within tol (the first one found), so "<= tol" means "in contact" exactly."""
     d0 = _sdf_tf(vals, org, h, m, ic[i]) - ir[i]
     if d0 > tol:
         return d0
@@ -354,6 +373,8 @@ def _inst_clearance(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, i, m, tol):
             continue
         for q in range(cs[c], ce[c]):
             d = _sdf_tf(vals, org, h, m, pts[q])
+            if d <= tol:
+                return d  # in contact: callers only need to know that (and any value <= tol)
             if d < best:
                 best = d
     return best
@@ -373,19 +394,22 @@ def _open_clearance(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, p0, poses, s
 
 
 @nb.njit(cache=True)
-def _open_min(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, p0, pose, delta, stop, m, t):
+def _open_min(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, p0, pose, delta, stop, m, t, first):
     """Open-gripper clearance (lower bound, exact below stop) with the pose retreated by delta along -z."""
     for r in range(3):
         for c in range(3):
             t[r, c] = pose[r, c]
         t[r, 3] = pose[r, 3] - delta * pose[r, 2]
     best = 1e30
-    for i in range(p0.shape[0]):
+    n = p0.shape[0]
+    for ii in range(n):
+        i = (ii + first[0]) % n  # start with the instance that penetrated last time (move to front)
         _compose(t, p0[i], m)
         d = _inst_clearance(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, i, m, stop)
         if d < best:
             best = d
             if best < stop:
+                first[0] = i
                 return best
     return best
 
@@ -394,19 +418,20 @@ def _open_min(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, p0, pose, delta, s
 def _standoff(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, p0, poses, stop, max_mm, out):
     m = np.empty((3, 4))
     t = np.empty((3, 4))
+    first = np.zeros(1, dtype=np.int64)
     for s in range(poses.shape[0]):
         pose = poses[s]
-        if _open_min(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, p0, pose, 0.0, stop, m, t) >= stop:
+        if _open_min(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, p0, pose, 0.0, stop, m, t, first) >= stop:
             out[s] = 0.0
             continue
-        if _open_min(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, p0, pose, max_mm, stop, m, t) < stop:
+        if _open_min(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, p0, pose, max_mm, stop, m, t, first) < stop:
             out[s] = np.inf
             continue
         lo = 0.0
         hi = max_mm
         while hi - lo > 0.25:  # bisection to 0.25 mm
             mid = 0.5 * (lo + hi)
-            if _open_min(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, p0, pose, mid, stop, m, t) >= stop:
+            if _open_min(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, p0, pose, mid, stop, m, t, first) >= stop:
                 hi = mid
             else:
                 lo = mid

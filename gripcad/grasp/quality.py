@@ -195,11 +195,25 @@ def score_grasps(closed: Closed, obj, config: GraspConfig) -> tuple[np.ndarray, 
     return out, n_lp
 
 
+_MODEL: list = []  # one entry: (key, kinematics, meshes, model); a design is evaluated on several objects
+
+
+def _model_for(kinematics, part_meshes: dict, config: GraspConfig) -> closing.ClosingModel:
+    """The closing model, reused while the same kinematics + meshes objects are evaluated on other objects."""
+    key = (id(kinematics), tuple((k, id(v)) for k, v in sorted(part_meshes.items())), config.q_step_rad,
+           config.point_spacing_mm)
+    if _MODEL and _MODEL[0][0] == key and _MODEL[0][1] is kinematics:
+        return _MODEL[0][3]
+    model = closing.build_model(kinematics, part_meshes, config)
+    _MODEL[:] = [(key, kinematics, dict(part_meshes), model)]
+    return model
+
+
 def evaluate_design(kinematics, part_meshes: dict, obj, config: GraspConfig | None = None) -> ObjectScore:
     """Q of one design (kinematics + part meshes in mm) on one GraspObject (config default: GraspConfig())."""
     config = GraspConfig() if config is None else config
     t0 = time.perf_counter()
-    model = closing.build_model(kinematics, part_meshes, config)
+    model = _model_for(kinematics, part_meshes, config)
     t1 = time.perf_counter()
     closed = close_object(model, obj, config)
     t2 = time.perf_counter()
