@@ -20,6 +20,7 @@ import numpy as np
 from gripcad.cad import BuildResult, PartSpec
 from gripcad.errors import FailureReason
 from gripcad.kinematics import Instance, Joint, pose_xz, rot_z_pi
+from gripcad.kinematics.gripper import GripperKinematicsMixin
 from gripcad.params import check_bounds, param, schema
 
 NAME = "baxter_parallel"
@@ -97,7 +98,7 @@ def _part(p: Params, base: str, side: str) -> str:
 
 
 @dataclass(frozen=True)
-class Kinematics:
+class Kinematics(GripperKinematicsMixin):
     """Parallel-jaw kinematics (protocol: docs/ARCHITECTURE.md). Fingers translate; q_spring is ignored."""
 
     ok: bool
@@ -130,14 +131,6 @@ class Kinematics:
 
     def static_poses(self) -> dict[str, np.ndarray]:
         return {"base": np.eye(4)}
-
-    def assembly_poses(self, q_driver_rad, q_spring_rad=None) -> dict[str, np.ndarray]:
-        out: dict[str, np.ndarray] = {}
-        for f in self.fingers:
-            out.update(self.finger_poses(f, q_driver_rad, q_spring_rad))
-        m = next(iter(out.values())).shape[0]
-        out["base"] = np.broadcast_to(np.eye(4), (m, 4, 4)).copy()
-        return out
 
     def jaw_gap_mm(self, q_driver_rad) -> np.ndarray:
         """Tip face to tip face [mm] (the tips stand ``tip_inset_mm`` proud of the bars)."""
@@ -233,8 +226,3 @@ def dimension_marks(kin: Kinematics) -> list[tuple[str, tuple[float, float], tup
              (x + p.finger_thickness_mm + 4, top)),
             ("jaw gap", (-x + p.tip_inset_mm, top - 10.0), (x - p.tip_inset_mm, top - 10.0)),
             ("slot_offset_mm", (x - p.slot_offset_mm, -8.0), (x, -8.0))]
-
-
-def parameter_table() -> list[dict]:
-    return [{"name": i.name, "unit": i.unit, "default": i.default, "bounds": list(i.bounds) if i.bounds else None,
-             "design": i.design, "doc": i.doc} for i in schema(Params)]

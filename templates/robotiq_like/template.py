@@ -25,9 +25,24 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from gripcad.cad import BuildResult, PartSpec
+from gripcad.cad.purchased import (
+    ADAPTER_SCREW_TAP_MM,
+    SERVO_BODY_MM,
+    SERVO_HOLE_D_MM,
+    SERVO_HOLES_MM,
+    SERVO_HORN_MM,
+    SERVO_PROTRUSION_MM,
+    SERVO_SHAFT_OFFSET_MM,
+    SERVO_TAB_HEIGHT_MM,
+    SERVO_TAB_LENGTH_MM,
+    adapter_plate,
+    adapter_screw_xy,
+    servo_envelope,
+)
 from gripcad.errors import FailureReason
 from gripcad.kinematics import FiveBar, Instance, Joint, pose_xz, rot_z_pi, translation
-from gripcad.params import check_bounds, param, schema
+from gripcad.kinematics.gripper import GripperKinematicsMixin
+from gripcad.params import check_bounds, param
 
 NAME = "robotiq_like"
 _DESIGN_BOUNDS = (0.5, 100.0)  # the paper's (0, 100] mm with a 0.5 mm floor
@@ -100,15 +115,7 @@ DESIGN_VARIABLES: dict[str, tuple[str, ...]] = {
 }
 PRESETS: dict[str, Params] = {"baseline": Params()}
 
-# MG996R (REFERENCE.md section 5): body, tabs, screw pattern; shaft offset from the body centre (datasheet
-# drawing, ~10 mm from one end; UNVERIFIED to better than 1 mm, the pocket has clearance).
-SERVO_BODY_MM = (40.7, 19.7, 42.9)  # length (x), width (z), height (along the shaft, y)
-SERVO_TAB_LENGTH_MM, SERVO_TAB_THICK_MM, SERVO_TAB_HEIGHT_MM = 54.5, 2.5, 27.0
-SERVO_HOLES_MM = (49.0, 10.0)
-SERVO_HOLE_D_MM = 4.5
-SERVO_SHAFT_OFFSET_MM = 10.15
-SERVO_PROTRUSION_MM = SERVO_BODY_MM[2] - SERVO_TAB_HEIGHT_MM  # case top above the tabs' seating face (15.9)
-SERVO_HORN_MM = 4.0  # 25T horn above the case top (UNVERIFIED, typical single-arm horn hub)
+# MG996R and adapter numbers live in gripcad.cad.purchased (shared with other templates)
 FLANGE_MM = 6.0  # base bottom flange carrying the adapter's M3 tapped holes
 
 
@@ -240,7 +247,7 @@ FINGER_PARTS = ("driver", "coupler", "spring_link", "follower", "pad")
 # ------------------------------------------------------------------------------------------------------------
 
 @dataclass(frozen=True)
-class Kinematics:
+class Kinematics(GripperKinematicsMixin):
     """The robotiq_like mechanism's kinematics (protocol: docs/ARCHITECTURE.md). All mm / rad."""
 
     ok: bool
@@ -314,17 +321,6 @@ class Kinematics:
         servo = translation(*_servo_offset(self))
         adapter = translation(0.0, _adapter_centre_y(self), _base_bottom(self.params, self))
         return {"base": np.eye(4), "adapter": adapter, "servo": servo, "servo_pinion": pin}
-
-    def assembly_poses(self, q_driver_rad, q_spring_rad=None) -> dict[str, np.ndarray]:
-        qd = np.atleast_1d(np.asarray(q_driver_rad, dtype=np.float64))
-        qs = qd if q_spring_rad is None else q_spring_rad
-        out: dict[str, np.ndarray] = {}
-        for finger in self.fingers:
-            out.update(self.finger_poses(finger, qd, qs))
-        m = next(iter(out.values())).shape[0]
-        for k, v in self.static_poses().items():
-            out[k] = np.broadcast_to(v, (m, 4, 4)).copy()
-        return out
 
     # -- scalar functions of the driver angle (parallel mode) --------------------------------------------
     def _pad_face_x(self, side: str, q) -> np.ndarray:
@@ -511,10 +507,11 @@ def _build_solids(p: Params, kin: Kinematics, fidelity: str):
     for name, length in _pin_lengths(lay, p).items():
         solids[name] = _cached(("pin", p.pin_diameter_mm, round(length, 9)),
                                lambda length=length: sh.pin(p.pin_diameter_mm, length))
-    solids["servo"] = _cached(("servo",), lambda: _servo_body(sh))
+    solids["servo"] = _cached(("servo",), servo_envelope)
     solids["base"] = _base(p, kin, sh)
     solids["adapter"] = _cached(("adapter", p.adapter_bolt_circle_mm, p.adapter_bolt_count, p.adapter_bolt_hole_mm,
-                                 p.adapter_thickness_mm, p.min_wall_mm), lambda: _adapter(p, sh))
+                                 p.adapter_thickness_mm, p.min_wall_mm), lambda: adapter_plate(
+        p.adapter_bolt_circle_mm, p.adapter_bolt_count, p.adapter_bolt_hole_mm, p.adapter_thickness_mm, p.min_wall_mm))
     parts += [PartSpec("driver_gear", 2, "PLA", True), PartSpec("servo_pinion", 1, "PLA", True),
               PartSpec("pin_a", 2, "steel", False), PartSpec("pin_b", 2, "steel", False),
               PartSpec("link_pin", 6, "steel", False), PartSpec("servo", 1, "purchased", False),
@@ -560,16 +557,6 @@ def _servo_offset(kin: Kinematics) -> tuple[float, float, float]:
     return (sx - SERVO_SHAFT_OFFSET_MM, front - SERVO_PROTRUSION_MM, sz)
 
 
-def _servo_body(sh):
-    """MG996R envelope in its frame: body centre at x = 0, z = 0, top (shaft side) at y = 0, body towards +y."""
-    L, W, H = SERVO_BODY_MM
-    tab_y0 = H - SERVO_TAB_HEIGHT_MM - SERVO_TAB_THICK_MM
-    body = sh.box(-L / 2, L / 2, 0.0, H, -W / 2, W / 2)
-    tabs = sh.box(-SERVO_TAB_LENGTH_MM / 2, SERVO_TAB_LENGTH_MM / 2, tab_y0, tab_y0 + SERVO_TAB_THICK_MM, -W / 2, W / 2)
-    horn = sh.cylinder_y(SERVO_SHAFT_OFFSET_MM, 0.0, 3.0, SERVO_HORN_MM + 0.02, -SERVO_HORN_MM / 2.0 + 0.01)
-    return sh.single_solid(sh.fuse(body, tabs, horn))
-
-
 def _base_block_bottom(p: Params, kin: Kinematics) -> float:
     _, sz = kin.servo_xz_mm
     return min(sz - SERVO_BODY_MM[1] / 2.0 - p.print_clearance_mm - 2.0 * p.min_wall_mm, -10.0)
@@ -606,7 +593,7 @@ def _base(p: Params, kin: Kinematics, sh):
     block = sh.rect_plate(-x_half, x_half, z_blk, 0.0, y0=y_front, y1=y_back, holes=screws,
                           hole_r_mm=SERVO_HOLE_D_MM / 2.0 - 0.5, rect_holes=[pocket])
     yc = _adapter_centre_y(kin)
-    taps = [(x, yc + y) for x, y in _adapter_screw_xy(p)]
+    taps = [(x, yc + y) for x, y in adapter_screw_xy(p.adapter_bolt_circle_mm, p.adapter_bolt_hole_mm)]
     flange = sh.z_plate(-x_half, x_half, y_front, y_back, z0=z_blk - FLANGE_MM, z1=z_blk, holes=taps,
                         hole_r_mm=ADAPTER_SCREW_TAP_MM / 2.0)
     top = max(az, bz) + lay.boss_r + p.min_wall_mm
@@ -616,29 +603,6 @@ def _base(p: Params, kin: Kinematics, sh):
                             hole_r_mm=p.pin_diameter_mm / 2.0 + c)
               for y0 in (lay.slot_half, -lay.slot_half - p.cheek_thickness_mm)]
     return sh.single_solid(sh.fuse(block, flange, *cheeks, glue=True))
-
-
-ADAPTER_SCREW_TAP_MM, ADAPTER_SCREW_CLEAR_MM = 2.5, 3.4  # M3 screws, base to adapter
-
-
-def _adapter_screw_xy(p: Params) -> list[tuple[float, float]]:
-    """Four M3 screws fixing the adapter to the base, on a square inside the bolt circle (adapter frame)."""
-    h = max(p.adapter_bolt_circle_mm / 2.0 - p.adapter_bolt_hole_mm - 3.0, 6.0) / math.sqrt(2.0)
-    return [(sx * h, sy * h) for sx in (-1, 1) for sy in (-1, 1)]
-
-
-def _adapter(p: Params, sh):
-    """Baxter adapter plate in its frame: top face at z = 0 centred on the origin (UNVERIFIED default bolt
-    pattern: ISO 9409-1-50-4-M6, 4 x M6 on a 50 mm circle)."""
-    z0 = -p.adapter_thickness_mm
-    r_plate = p.adapter_bolt_circle_mm / 2.0 + p.adapter_bolt_hole_mm / 2.0 + 2.0 * p.min_wall_mm + 2.0
-    n = int(p.adapter_bolt_count)
-    ang = np.arange(n) * 2.0 * math.pi / n + math.pi / n
-    tools = [sh.cylinder_z(p.adapter_bolt_circle_mm / 2 * math.cos(a), p.adapter_bolt_circle_mm / 2 * math.sin(a),
-                           p.adapter_bolt_hole_mm / 2.0, z0 - 1.0, 1.0) for a in ang]
-    tools += [sh.cylinder_z(x, y, ADAPTER_SCREW_CLEAR_MM / 2.0, z0 - 1.0, 1.0) for x, y in _adapter_screw_xy(p)]
-    plate = sh.cylinder_z(0.0, 0.0, r_plate, z0, 0.0)
-    return sh.single_solid(sh.cut(plate, *tools))
 
 
 def dimension_marks(kin: Kinematics) -> list[tuple[str, tuple[float, float], tuple[float, float]]]:
@@ -651,9 +615,3 @@ def dimension_marks(kin: Kinematics) -> list[tuple[str, tuple[float, float], tup
             ("distal_length_mm", (tip[0], d[1]), tip),
             ("jaw gap", (-l_.loop.d0[0] + kin.params.pad_inset_mm, d[1] + 30.0),
              (d[0] - kin.params.pad_inset_mm, d[1] + 30.0))]
-
-
-def parameter_table() -> list[dict]:
-    """Rows for ``gripcad template show`` and the README."""
-    return [{"name": i.name, "unit": i.unit, "default": i.default, "bounds": list(i.bounds) if i.bounds else None,
-             "design": i.design, "doc": i.doc} for i in schema(Params)]
