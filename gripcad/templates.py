@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import hashlib
 import importlib.util
 import sys
 from pathlib import Path
@@ -68,7 +69,10 @@ def load_template(name_or_path: str | Path) -> ModuleType:
     path = resolve(name_or_path)
     if path in _CACHE:
         return _CACHE[path]
-    mod_name = f"gripcad_template_{path.parent.name}_{abs(hash(str(path))) & 0xFFFFFF:06x}"
+    # a deterministic module name (str hash() is salted per process): the same template gets the same name in
+    # every worker process
+    digest = hashlib.sha1(str(path).encode("utf-8")).hexdigest()[:8]
+    mod_name = f"gripcad_template_{path.parent.name}_{digest}"
     spec = importlib.util.spec_from_file_location(mod_name, path)
     if spec is None or spec.loader is None:
         raise TemplateError(f"cannot import template {path}")
