@@ -212,6 +212,8 @@ def main(argv=None) -> int:
         ours_qs = np.degrees(res.q_spring_rad[:n_ref])
         ref_qd = np.degrees(np.array([[st[2] for st in s] for s in ref_states]))
         ref_qs = np.degrees(np.array([[st[1] for st in s] for s in ref_states]))
+        top = math.degrees(ref.q1[-1])  # the reference's 1-deg grid ends below q_max: compare there
+        ours_qd, ours_qs = np.minimum(ours_qd, top), np.minimum(ours_qs, top)
         ok_angle = np.all((np.abs(ours_qd - ref_qd) <= 1.0) & (np.abs(ours_qs - ref_qs) <= 1.0), axis=1)
         # the reference stops at the first 1-degree step in collision, so its angle overshoots the true contact
         # by [0, 1) deg: ours is consistent with it when ref - 1 deg - 0.5 deg <= ours <= ref + 0.5 deg
