@@ -194,3 +194,35 @@ def test_infeasible_population_never_counts_as_converged():
     # graded penalties still guide DE: the best violation shrank from the initial population's best
     assert res.stats[-1].best_objective <= res.stats[0].best_objective
     assert not res.best.feasible and res.reasons == {"self_intersection": res.n_evaluated}
+
+
+@dataclass
+class DiesOnce(AnalyticProblem):
+    """Kills the worker process that evaluates the first candidate of the run, once (marker file)."""
+
+    marker: str = ""
+
+    def evaluate(self, xq) -> CandidateResult:
+        import os
+
+        if self.marker and not os.path.exists(self.marker):
+            with open(self.marker, "w") as fh:
+                fh.write(str(os.getpid()))
+            os._exit(1)  # the worker dies mid-generation, like a lost machine
+        return super().evaluate(xq)
+
+
+def test_dask_lost_worker_costs_a_retry_not_the_run(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    prob = AnalyticProblem()
+    serial = run_de(prob, SerialExecutor(prob), CFG, x0=X0)
+    marker = tmp_path / "died"
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                  dashboard_address=None) as cluster:
+        ex = DaskExecutor(DiesOnce(marker=str(marker)), cluster.scheduler_address)
+        try:
+            on_dask = run_de(DiesOnce(marker=str(marker)), ex, CFG, x0=X0)
+        finally:
+            ex.close()
+    assert marker.exists()  # a worker really died
+    _same(serial, on_dask)
