@@ -139,14 +139,27 @@ def link(p0, p1, *, width_mm: float, thickness_mm: float, hole_r_mm: float, hole
 
 
 def polygon_plate(points, *, thickness_mm: float, holes=(), hole_r_mm: float = 0.0, y_mm: float = 0.0):
-    """A plate from a closed (k, 2) x-z polygon, extruded across y, with optional round holes."""
+    """A plate from a closed (k, 2) x-z polygon, extruded across y, with optional round holes: ``holes`` are
+    (x, z) centres of radius ``hole_r_mm`` or (x, z, r) triples."""
     y0 = y_mm - thickness_mm / 2.0
+    holes = [(h[0], h[1], h[2] if len(h) > 2 else hole_r_mm) for h in holes]
     outer = cq.Wire.makePolygon([_v(x, y0, z) for x, z in np.asarray(points, float)], close=True)
-    inner = [_circle_wire(h[0], h[1], hole_r_mm, y0) for h in holes]
+    inner = [_circle_wire(h[0], h[1], h[2], y0) for h in holes]
     solid = _prism(outer, inner, y0, thickness_mm)
-    recipe = _prism_recipe(np.asarray(points, float), [_circle_pts(h[0], h[1], hole_r_mm) for h in holes], "y", y0,
+    recipe = _prism_recipe(np.asarray(points, float), [_circle_pts(h[0], h[1], h[2]) for h in holes], "y", y0,
                            thickness_mm)
     return _with_recipe(solid, recipe)
+
+
+def hull_of_circles(circles, facets: int = 16) -> np.ndarray:
+    """Convex outline (k, 2) around circles given as (x, z, r): each circle as a circumscribing-safe
+    ``facets``-gon scaled by 1/cos(pi/facets), so the outline keeps at least r around every centre."""
+    from scipy.spatial import ConvexHull
+
+    ang = np.linspace(0.0, 2.0 * math.pi, facets, endpoint=False)
+    ring = np.column_stack([np.cos(ang), np.sin(ang)]) / math.cos(math.pi / facets)
+    pts = np.concatenate([np.asarray(c[:2], float) + c[2] * ring for c in circles])
+    return pts[ConvexHull(pts).vertices]
 
 
 def disc(r_mm: float, thickness_mm: float, *, bore_r_mm: float = 0.0, centre=(0.0, 0.0), y_mm: float = 0.0):

@@ -40,7 +40,7 @@ from gripcad.cad.purchased import (
     servo_envelope,
 )
 from gripcad.errors import FailureReason
-from gripcad.kinematics import FiveBar, Instance, Joint, pose_xz, rot_z_pi, translation
+from gripcad.kinematics import FiveBar, Instance, Joint, pose_xz, rot_z_pi, rotate2, translation
 from gripcad.kinematics.gripper import GripperKinematicsMixin
 from gripcad.params import check_bounds, param
 
@@ -158,6 +158,7 @@ class FingerGeometry:
     distal_mm: float
     pad_z0_mm: float  # pad bottom in the follower frame
     pad_len_mm: float  # pad length actually carried (<= pad_length_mm)
+    stop_rel: tuple[float, float]  # coupler stop pin in the driver frame (origin A, open-state axes)
 
 
 @dataclass(frozen=True)
@@ -207,7 +208,15 @@ def _finger(p: Params, side: str, lay: Layout) -> FingerGeometry:
     c0 = tuple(np.asarray(a) + p.driver_fraction * L * u_drv)
     pad_z0 = max(distal - p.pad_length_mm, lay.boss_r + p.layer_gap_mm)
     loop = FiveBar(a=a, b=b, c0=c0, d0=d0, e0=e0)
-    return FingerGeometry(side, loop, L, distal, pad_z0, distal - pad_z0)
+    # the coupler's hard stop: a dowel in the driver, touching the coupler's side that would lead if the coupler
+    # turned CCW relative to the driver (in encompassing mode it turns CW, away from the stop)
+    ce = np.subtract(e0, c0)
+    u_c = ce / max(float(np.hypot(*ce)), 1e-9)
+    n_c = np.array([-u_c[1], u_c[0]])
+    pin_r = p.pin_diameter_mm / 2.0
+    s_along = min(2.0 * lay.boss_r + pin_r, 0.5 * float(np.hypot(*ce)))
+    stop = np.subtract(c0, a) + s_along * u_c + (lay.boss_r + pin_r) * n_c
+    return FingerGeometry(side, loop, L, distal, pad_z0, distal - pad_z0, (float(stop[0]), float(stop[1])))
 
 
 def _geometry_problem(p: Params, lay: Layout, fingers: dict[str, FingerGeometry]) -> str:
@@ -284,6 +293,8 @@ class Kinematics(GripperKinematicsMixin):
             "pin_d": pose_xz(st.d, st.theta_spring, (lay.y_follower + lay.y_spring) / 2.0),
             "pin_e": pose_xz(st.e, st.theta_coupler, (lay.y_follower + lay.y_coupler) / 2.0),
             "driver_gear": pose_xz(a, st.theta_driver, lay.y_gear),
+            "pin_stop": pose_xz(a + rotate2(np.asarray(f.stop_rel), st.theta_driver), st.theta_driver,
+                                (lay.y_driver + lay.y_coupler) / 2.0),
         }
 
     def finger_poses(self, finger: str, q_driver_rad, q_spring_rad) -> dict[str, np.ndarray]:
@@ -313,6 +324,12 @@ class Kinematics(GripperKinematicsMixin):
             out["pin_a"] = shaft
             poses = out
         return {f"{finger}.{k}": v for k, v in poses.items()}
+
+    @property
+    def touching_pairs(self) -> tuple[tuple[str, str], ...]:
+        """Instance pairs in contact by design: meshing gears, and each coupler resting on its stop dowel."""
+        return (("left.driver_gear", "right.driver_gear"), ("right.driver_gear", "servo_pinion"),
+                ("left.coupler", "left.pin_stop"), ("right.coupler", "right.pin_stop"))
 
     def static_poses(self) -> dict[str, np.ndarray]:
         """Poses (4, 4) of the fixed parts: base, adapter, servo, servo_pinion (pinion shown at q = 0)."""
@@ -390,6 +407,7 @@ def _instances(p: Params) -> tuple[tuple[Instance, ...], tuple[Joint, ...]]:
         inst.append(Instance(f"{side}.pin_c", "link_pin", side, "driver"))
         inst.append(Instance(f"{side}.pin_d", "link_pin", side, "spring_link"))
         inst.append(Instance(f"{side}.pin_e", "link_pin", side, "coupler"))
+        inst.append(Instance(f"{side}.pin_stop", "link_pin", side, "driver"))
         s = side
         joints += [Joint("base", f"{s}.driver", f"{s}.pin_a", c), Joint("base", f"{s}.spring_link", f"{s}.pin_b", c),
                    Joint(f"{s}.driver", f"{s}.coupler", f"{s}.pin_c", c),
@@ -484,7 +502,9 @@ def _build_solids(p: Params, kin: Kinematics, fidelity: str):
         lp = f.loop
         a, b, c0, d0, e0 = (np.asarray(v) for v in (lp.a, lp.b, lp.c0, lp.d0, lp.e0))
         qty = 2 if sym else 1
-        for name, vec in (("driver", c0 - a), ("coupler", e0 - c0), ("spring_link", d0 - b)):
+        dkey = ("driver", tuple(np.round(c0 - a, 9)), tuple(np.round(f.stop_rel, 9)), t, w, hr, p.pin_diameter_mm)
+        solids[_part(p, "driver", side)] = _cached(dkey, lambda f=f, c=c0 - a: _driver(p, f, c, lay, sh))
+        for name, vec in (("coupler", e0 - c0), ("spring_link", d0 - b)):
             key = ("link", tuple(np.round(vec, 9)), t, w, hr)
             solids[_part(p, name, side)] = _cached(key, lambda vec=vec: sh.link(
                 (0.0, 0.0), vec, width_mm=w, thickness_mm=t, hole_r_mm=hr))
@@ -514,12 +534,22 @@ def _build_solids(p: Params, kin: Kinematics, fidelity: str):
         p.adapter_bolt_circle_mm, p.adapter_bolt_count, p.adapter_bolt_hole_mm, p.adapter_thickness_mm, p.min_wall_mm))
     parts += [PartSpec("driver_gear", 2, "PLA", True), PartSpec("servo_pinion", 1, "PLA", True),
               PartSpec("pin_a", 2, "steel", False), PartSpec("pin_b", 2, "steel", False),
-              PartSpec("link_pin", 6, "steel", False), PartSpec("servo", 1, "purchased", False),
+              PartSpec("link_pin", 8, "steel", False), PartSpec("servo", 1, "purchased", False),
               PartSpec("base", 1, "PLA", True), PartSpec("adapter", 1, "PLA", True)]
     return solids, tuple(parts)
 
 
 PINION_BORE_MM = 5.0  # the pinion is screwed onto the MG996R's 25T horn; its bore clears the horn screw
+
+
+def _driver(p: Params, f: FingerGeometry, c_rel, lay: Layout, sh):
+    """Driver in its frame (origin at pivot A): a convex plate around pin A, pin C and the press-fit coupler stop
+    dowel (which reaches into the coupler's layer)."""
+    pin_r = p.pin_diameter_mm / 2.0
+    outline = sh.hull_of_circles([(0.0, 0.0, lay.boss_r), (c_rel[0], c_rel[1], lay.boss_r),
+                                  (f.stop_rel[0], f.stop_rel[1], lay.boss_r)])
+    holes = [(0.0, 0.0, lay.hole_r), (c_rel[0], c_rel[1], lay.hole_r), (f.stop_rel[0], f.stop_rel[1], pin_r)]
+    return sh.polygon_plate(outline, thickness_mm=p.link_thickness_mm, holes=holes)
 
 
 FOLLOWER_BOSS_FACETS = 16  # the follower's outline is a convex polygon; its bosses are 16-gons (booleans on
