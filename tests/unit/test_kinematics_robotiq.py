@@ -142,3 +142,26 @@ def test_a_design_whose_pads_never_meet_is_represented_not_clamped():
     k = T.kinematics(T.params_from_vector([80.0, 30.0, 42.0], "symmetric"))
     assert k.ok
     assert k.jaw_gap_mm(k.q_limits_rad[1])[0] > 40.0
+
+
+def _stop_to_coupler_line(kin, finger, qd, qs):
+    poses = kin.finger_poses(finger, qd, qs)
+    stop = poses[f"{finger}.pin_stop"][:, [0, 2], 3]
+    c = poses[f"{finger}.pin_c"][:, [0, 2], 3]
+    e = poses[f"{finger}.pin_e"][:, [0, 2], 3]
+    u = (e - c) / np.linalg.norm(e - c, axis=1, keepdims=True)
+    rel = stop - c
+    return rel[:, 0] * u[:, 1] - rel[:, 1] * u[:, 0]  # signed distance to the coupler's centre line
+
+
+def test_coupler_rests_on_its_stop_in_parallel_mode_and_leaves_it_when_curling(kin):
+    touch = kin.layout.boss_r + BASE.pin_diameter_mm / 2.0  # coupler half-width + dowel radius
+    q = np.linspace(*kin.q_limits_rad, 20)
+    for finger in kin.fingers:
+        d = np.abs(_stop_to_coupler_line(kin, finger, q, q))
+        np.testing.assert_allclose(d, touch, atol=1e-9)
+        qd = np.linspace(0.35, kin.q_limits_rad[1], 10)
+        d_enc = np.abs(_stop_to_coupler_line(kin, finger, qd, 0.3))
+        assert np.all(d_enc > touch + 1e-3) and np.all(np.diff(d_enc) > 0)
+    pairs = {frozenset(p) for p in kin.touching_pairs}
+    assert frozenset(("right.coupler", "right.pin_stop")) in pairs
