@@ -134,8 +134,11 @@ _PROBES: dict[tuple, Probe] = {}
 
 
 def _probe_for(part_mesh, spacing_mm: float) -> Probe:
-    v = np.asarray(part_mesh.vertices)
-    k = (getattr(part_mesh, "name", ""), v.shape, float(v.sum()), float(spacing_mm))
+    import hashlib
+
+    v = np.ascontiguousarray(part_mesh.vertices, dtype=np.float64)
+    f = np.ascontiguousarray(part_mesh.faces, dtype=np.int64)
+    k = (hashlib.blake2b(v.tobytes() + f.tobytes(), digest_size=16).hexdigest(), float(spacing_mm))
     pr = _PROBES.get(k)
     if pr is None:
         pr = make_probe(v, part_mesh.faces, spacing_mm)

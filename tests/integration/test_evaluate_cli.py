@@ -20,8 +20,20 @@ def table_run(tmp_path_factory, egad_dir):
     return out, args
 
 
+def _fresh_process_caches(monkeypatch):
+    """As in a new process: gripcad.cad warm-starts each part's tessellation from the deflection that worked last
+    time (_TOL_HINT), so an in-process rebuild can mesh the base differently and move its probe points."""
+    import gripcad.cad
+    import gripcad.templates
+
+    monkeypatch.setattr(gripcad.templates, "_CACHE", {})
+    monkeypatch.setattr(gripcad.cad, "_TOL_HINT", {})
+    monkeypatch.setattr(gripcad.cad, "_MESH_CACHE", {})
+
+
 def test_table_one_end_to_end_and_reproducible(table_run, capsys, monkeypatch):
     out, args = table_run
+    _fresh_process_caches(monkeypatch)
     assert main([*args, "--json"]) == 0
     cap = capsys.readouterr()
     doc = json.loads(cap.out)  # the only thing on stdout
@@ -44,15 +56,8 @@ def test_table_one_end_to_end_and_reproducible(table_run, capsys, monkeypatch):
     csv = (out / "table.csv").read_text().splitlines()
     assert len(csv) == 1 + 4 and csv[0].startswith("object,gripper,metric,best,top_k")
     assert json.loads((out / "table.json").read_text())["table"] == doc["table"]
-    # same seed -> exactly the same table (timings aside); the text table prints Table I rows.
-    # As in a new process: gripcad.cad warm-starts each part's tessellation from the deflection that worked
-    # last time (_TOL_HINT), so a second in-process build meshes the base differently and moves its probe points.
-    import gripcad.cad
-    import gripcad.templates
-
-    monkeypatch.setattr(gripcad.templates, "_CACHE", {})
-    monkeypatch.setattr(gripcad.cad, "_TOL_HINT", {})
-    monkeypatch.setattr(gripcad.cad, "_MESH_CACHE", {})
+    # same seed -> exactly the same table (timings aside); the text table prints Table I rows
+    _fresh_process_caches(monkeypatch)
     assert main([*args, "--no-pictures"]) == 0
     text = capsys.readouterr().out
     assert "Best E1" in text and "Top 5 F1" in text
