@@ -19,8 +19,8 @@ from gripcad.errors import FailureReason
 
 #: Tessellation tolerances per fidelity: (starting linear deflection mm, angular deflection rad). The linear
 #: deflection is then refined per part until the volume is within VOLUME_REL_TOL (small pin holes need a finer
-#: chord than big plates); the deflection that worked is remembered per part name, so the next candidate's
-#: part (same features, other lengths) usually needs one pass. ~0.5-1k triangles per link.
+#: chord than big plates). At optimiser fidelity most parts skip this and use their prism recipe (see
+#: mesh_part). A solid's mesh depends only on the solid and the fidelity (reproducible).
 TESSELLATION = {"optimiser": (0.2, 0.5), "print": (0.02, 0.2)}
 
 #: Vertex merge grid [mm]: BRepMesh discretises a shared edge once, so duplicates coincide far below this.
@@ -34,7 +34,10 @@ VOLUME_REL_TOL = 5e-4
 #: id(shape) -> (shape kept alive so the id stays unique, tol, ang, mesh). Bounded.
 _MESH_CACHE: dict[int, tuple[Any, float, float, PartMesh]] = {}
 _MESH_CACHE_MAX = 512
-_TOL_HINT: dict[tuple[str, str], float] = {}  # (part name, fidelity) -> the deflection that met the volume tol
+#: No longer used: meshing used to warm-start from the last part's deflection, which made a solid's mesh depend
+#: on what was meshed before. Meshes are now a deterministic function of the solid (recipe, or OCP refined from
+#: the fidelity's start deflection). Kept (empty) because tests elsewhere reset it.
+_TOL_HINT: dict[tuple[str, str], float] = {}
 
 
 @dataclass(frozen=True)
@@ -204,9 +207,7 @@ def mesh_part(shape, name: str, fidelity: str = "optimiser") -> PartMesh:
         return m if m.name == name else PartMesh(name=name, vertices=m.vertices, faces=m.faces)
     mesh = recipe_mesh(shape, name) if fidelity == "optimiser" else None
     if mesh is None:
-        start = _TOL_HINT.get((name, fidelity), tol)
-        mesh, used = tessellate_accurate(shape, tol_mm=start, ang_rad=ang, name=name)
-        _TOL_HINT[(name, fidelity)] = min(tol, used * 1.1)  # next time start from what worked (a hair coarser)
+        mesh, _ = tessellate_accurate(shape, tol_mm=tol, ang_rad=ang, name=name)
     if len(_MESH_CACHE) >= _MESH_CACHE_MAX:
         _MESH_CACHE.clear()
     _MESH_CACHE[id(shape)] = (shape, tol, ang, mesh)

@@ -53,3 +53,18 @@ def test_a_recipe_that_disagrees_with_its_solid_falls_back_to_ocp():
     link2 = sh.link((0.0, 0.0), (30.0, 10.0), width_mm=8.0, thickness_mm=5.0, hole_r_mm=1.8)
     link2._gc_mesh = lambda: real().scale((1.0, 1.01, 1.0))  # 1 % too thick
     assert gc.recipe_mesh(link2, "l") is None
+
+
+def test_meshes_do_not_depend_on_what_was_meshed_before():
+    tpl = load_template("robotiq_like")
+    p = tpl.PRESETS["baseline"]
+    first = {n: m for n, m in gc.mesh_parts(tpl.build(p)).items()}
+    other = tpl.params_from_vector([40.0, 45.0, 50.0], "symmetric")
+    for fidelity in ("optimiser", "print"):
+        gc.mesh_parts(tpl.build(other, fidelity=fidelity), fidelity)
+    tpl._FIXED_CACHE.clear()
+    gc._MESH_CACHE.clear()
+    again = gc.mesh_parts(tpl.build(p))
+    for n, m in first.items():
+        np.testing.assert_array_equal(m.faces, again[n].faces, err_msg=n)
+        np.testing.assert_array_equal(m.vertices, again[n].vertices, err_msg=n)
