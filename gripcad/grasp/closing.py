@@ -483,11 +483,13 @@ def _march(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, f, tabl
     prev = -1
     last_d = np.empty(role.shape[0])
     last_j = np.full(role.shape[0], -1, dtype=np.int64)
+    hit_flags = np.zeros(4, dtype=np.bool_)
     while True:
         counter[0] += 1
         st = _probe_state(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, f, table[:, j], speed,
                           pose, tol, skip_proximal, m, flags, j, dq, last_d, last_j)
         if st == 0.0:
+            hit_flags[:] = flags
             break
         if j >= jmax:
             return jmax, False
@@ -507,12 +509,11 @@ def _march(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, f, tabl
                               speed, pose, tol, skip_proximal, m, flags, mid, dq, last_d, last_j)
             if st == 0.0:
                 hi = mid
+                hit_flags[:] = flags
             else:
                 lo = mid
         j = hi
-        counter[0] += 1
-        _probe_state(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, f, table[:, j], speed, pose,
-                     tol, skip_proximal, m, flags, j, dq, last_d, last_j)
+    flags[:] = hit_flags  # the touching roles at the first contact state
     return j, True
 
 
