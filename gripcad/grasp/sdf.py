@@ -11,7 +11,8 @@ Construction (``build_sdf``):
 
 Lookups (``sdf_points`` and the numba kernels used by ``closing``) are trilinear. Outside the grid box the value
 is ``max(e, s(c) - e)`` with ``c`` the clamped point and ``e = |p - c|``: a true lower bound of the distance
-because the object lies inside the box. The grid is cached on ``GraspObject.key`` (+ spacing, margin).
+because the object lies inside the box. The grid is cached on ``GraspObject.key`` (+ spacing, margin), per
+process and on disk (``object_sdf``).
 """
 
 from __future__ import annotations
@@ -49,13 +50,50 @@ class SdfGrid:
 _CACHE: dict[tuple[str, float, float], SdfGrid] = {}
 
 
-def object_sdf(obj, *, spacing_mm: float = 1.0, margin_mm: float = 12.0) -> SdfGrid:
-    """The cached SDF grid of a GraspObject (``.mesh`` in mm, object frame; ``.key``)."""
+#: Bump when the grid construction changes, so stale disk caches are never read.
+SDF_FORMAT = 1
+
+
+def _disk_path(key: str, spacing_mm: float, margin_mm: float):
+    import hashlib
+    import os
+    from pathlib import Path
+
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    tag = hashlib.sha256(f"{SDF_FORMAT}|{key}|{spacing_mm:.9g}|{margin_mm:.9g}".encode()).hexdigest()[:32]
+    return Path(base) / "gripcad" / "sdf" / f"{tag}.npz"
+
+
+def object_sdf(obj, *, spacing_mm: float = 1.0, margin_mm: float = 12.0, disk_cache: bool = True) -> SdfGrid:
+    """The cached SDF grid of a GraspObject (``.mesh`` in mm, object frame; ``.key``).
+
+    Cached per process, and on disk in ``$XDG_CACHE_HOME/gripcad/sdf`` (key = format, object key, spacing,
+    margin), so each new worker process loads the grid (~10 MB, ~50 ms) instead of rebuilding it (2-10 s)."""
     k = (obj.key, float(spacing_mm), float(margin_mm))
     grid = _CACHE.get(k)
+    if grid is not None:
+        return grid
+    path = _disk_path(obj.key, spacing_mm, margin_mm) if disk_cache else None
+    if path is not None and path.is_file():
+        try:
+            with np.load(path) as z:
+                grid = SdfGrid(np.ascontiguousarray(z["values"]), z["origin"].copy(), float(z["spacing"]), obj.key)
+        except (OSError, ValueError, KeyError):
+            grid = None
     if grid is None:
         grid = build_sdf(obj.mesh, spacing_mm=spacing_mm, margin_mm=margin_mm, key=obj.key)
-        _CACHE[k] = grid
+        if path is not None:
+            import io
+
+            from gripcad import atomic
+
+            buf = io.BytesIO()
+            np.savez(buf, values=grid.values, origin=grid.origin, spacing=grid.spacing)
+            try:
+                atomic.write_bytes(path, buf.getvalue())
+            except OSError:
+                pass  # a read-only cache only costs the rebuild next time
+    _CACHE[k] = grid
     return grid
 
 

@@ -245,3 +245,16 @@ def test_cannot_hold_is_the_documented_finite_value():
     s = quality.evaluate_design(kin, kin.parts(), small, GraspConfig(n_grasps=20))
     assert s.best == CANNOT_HOLD_N and s.top_k == CANNOT_HOLD_N
     assert s.fractions["invalid"] == 1.0
+
+
+def test_sdf_disk_cache_round_trips(tmp_path, monkeypatch):
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    obj = sphere_object(12.0, name="cached")
+    monkeypatch.setattr(sdf, "_CACHE", {})
+    a = sdf.object_sdf(obj)
+    files = list((tmp_path / "gripcad" / "sdf").glob("*.npz"))
+    assert len(files) == 1
+    monkeypatch.setattr(sdf, "_CACHE", {})
+    b = sdf.object_sdf(obj)
+    assert np.array_equal(a.values, b.values) and np.array_equal(a.origin, b.origin) and a.spacing == b.spacing
+    assert b is not a
