@@ -53,9 +53,39 @@ class SerialExecutor:
 _WORKER_PROBLEM = None
 
 
-def _pool_init(problem):
+#: Seconds between a pool worker's checks that its driver is still alive.
+ORPHAN_POLL_S = 1.0
+
+
+def _exit_when_orphaned(parent_pid: int) -> None:
+    """If the driver is killed (kill -9), its pool workers must not live on: on Linux the kernel kills them with
+    the parent (PR_SET_PDEATHSIG); elsewhere, and as a fallback, a watcher exits once re-parented (after the
+    task in flight, which may hold the GIL)."""
+    import sys
+    import threading
+    import time
+
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # 1 = PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+
+    def watch():
+        while True:
+            time.sleep(ORPHAN_POLL_S)
+            if os.getppid() != parent_pid:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="gripcad-orphan-watch", daemon=True).start()
+
+
+def _pool_init(problem, parent_pid):
     global _WORKER_PROBLEM
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the driver's to handle
+    _exit_when_orphaned(parent_pid)
     _WORKER_PROBLEM = problem
 
 
@@ -75,7 +105,7 @@ class PoolExecutor:
         self.workers = int(workers)
         ctx = multiprocessing.get_context(start_method)
         self._pool = concurrent.futures.ProcessPoolExecutor(
-            max_workers=self.workers, mp_context=ctx, initializer=_pool_init, initargs=(problem,))
+            max_workers=self.workers, mp_context=ctx, initializer=_pool_init, initargs=(problem, os.getpid()))
 
     def map(self, xs):
         xs = [np.asarray(x) for x in xs]
