@@ -188,7 +188,7 @@ def main(argv=None) -> int:
     rates, rates_m, rates_ref = [], [], []
     for name in ("E1", "F1"):
         obj = load_object(name, egad_dir=args.egad_dir)
-        t_sdf, grid = _time(lambda o=obj: sdf.object_sdf(o), 1)
+        t_sdf, grid = _time(lambda o=obj: sdf.object_sdf(o, disk_cache=False), 1)  # time a real build
         closed = quality.close_object(model, obj, cfg)  # also warms the numba caches
         poses = closed.poses
 
@@ -262,7 +262,7 @@ def main(argv=None) -> int:
                       "sdf_build_s": round(t_sdf, 2)}
     # scaling with the number of grasps (E1)
     obj = load_object("E1", egad_dir=args.egad_dir)
-    grid = sdf.object_sdf(obj)
+    grid = sdf.object_sdf(obj, disk_cache=False)
     big = quality.close_object(model, obj, GraspConfig(n_grasps=2 * n))
     scal = {}
     for m in (n // 4, n // 2, n, 2 * n):
@@ -275,7 +275,7 @@ def main(argv=None) -> int:
     # scaling with the triangle count: E1 vs its 4x subdivision (same surface, 4x triangles)
     fine = obj.mesh.subdivide()
     fobj = _Obj("E1x4", fine, obj.key + ":subdiv")
-    t_fine_sdf, fgrid = _time(lambda: sdf.object_sdf(fobj), 1)
+    t_fine_sdf, fgrid = _time(lambda: sdf.object_sdf(fobj, disk_cache=False), 1)
     p = big.poses[:n]
     t_c, _ = _time(lambda: closing.close(model, grid, p, cfg.contact_tol_mm, cfg.min_step_grid), repeats)
     t_f, _ = _time(lambda: closing.close(model, fgrid, p, cfg.contact_tol_mm, cfg.min_step_grid), repeats)

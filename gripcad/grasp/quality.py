@@ -213,6 +213,12 @@ def evaluate_design(kinematics, part_meshes: dict, obj, config: GraspConfig | No
     """Q of one design (kinematics + part meshes in mm) on one GraspObject (config default: GraspConfig())."""
     config = GraspConfig() if config is None else config
     t0 = time.perf_counter()
+    fingers = [i for i in getattr(kinematics, "instances", ()) if i.finger is not None and i.part in part_meshes]
+    if not getattr(kinematics, "ok", False) or not fingers:
+        # an unbuildable design or no finger meshes: a value, never an exception
+        return ObjectScore(getattr(obj, "name", "object"), config.metric, config.cannot_hold, config.cannot_hold,
+                           config.top_k, 0, 0, 0, 0, {m: (1.0 if m == "invalid" else 0.0) for m in MODES}, (), 0,
+                           Timings())
     model = _model_for(kinematics, part_meshes, config)
     t1 = time.perf_counter()
     closed = close_object(model, obj, config)

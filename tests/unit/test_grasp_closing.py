@@ -258,3 +258,10 @@ def test_sdf_disk_cache_round_trips(tmp_path, monkeypatch):
     b = sdf.object_sdf(obj)
     assert np.array_equal(a.values, b.values) and np.array_equal(a.origin, b.origin) and a.spacing == b.spacing
     assert b is not a
+
+
+def test_design_without_finger_meshes_scores_cannot_hold(sphere):
+    obj, _ = sphere
+    kin = FakeKinematics(adaptive=True)
+    s = quality.evaluate_design(kin, {"palm": kin.parts()["palm"]}, obj, GraspConfig(n_grasps=10))
+    assert (s.best, s.top_k, s.n_samples, s.fractions["invalid"]) == (CANNOT_HOLD_N, CANNOT_HOLD_N, 0, 1.0)
