@@ -477,13 +477,12 @@ def _probe_state(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, f
 
 @nb.njit(cache=True)
 def _march(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, f, table, speed, dq, jmax, pose, tol,
-           skip_proximal, m, flags, counter, min_adv):
-    """First contact index along a pose table (n_inst, jmax+1.., 3, 4); returns (index, hit)."""
+           skip_proximal, m, flags, counter, min_adv, last_d, last_j, hit_flags):
+    """First contact index along a pose table (n_inst, jmax+1.., 3, 4); returns (index, hit).
+
+    last_d/last_j: per-instance clearance cache (see _probe_state), indices on this table; -1 = unknown."""
     j = 0
     prev = -1
-    last_d = np.empty(role.shape[0])
-    last_j = np.full(role.shape[0], -1, dtype=np.int64)
-    hit_flags = np.zeros(4, dtype=np.bool_)
     while True:
         counter[0] += 1
         st = _probe_state(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, f, table[:, j], speed,
@@ -522,12 +521,16 @@ def _close_all(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, p1,
                k_max, poses, tol, mode, js, jd, counter, min_adv):
     m = np.empty((3, 4))
     flags = np.zeros(4, dtype=np.bool_)
+    hit_flags = np.zeros(4, dtype=np.bool_)
+    last_d = np.empty(role.shape[0])
+    last_j = np.empty(role.shape[0], dtype=np.int64)
     nf = j_max.shape[0]
     for s in range(poses.shape[0]):
         pose = poses[s]
         for f in range(nf):
+            last_j[:] = -1
             j, hit = _march(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, f, p1, speed1, dq,
-                            j_max[f], pose, tol, False, m, flags, counter, min_adv)
+                            j_max[f], pose, tol, False, m, flags, counter, min_adv, last_d, last_j, hit_flags)
             js[s, f] = j
             jd[s, f] = j
             if not hit:
@@ -544,6 +547,11 @@ def _close_all(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, p1,
             kmax = k_max[f, j]
             if kmax <= 0:
                 continue
+            # phase 2 starts at the phase-1 contact pose (p2[:, j, 0] == p1[:, j]): carry the clearance bounds over
+            for i in range(role.shape[0]):
+                if last_j[i] >= 0:
+                    last_d[i] -= speed1[i] * abs(j - last_j[i]) * dq
+                    last_j[i] = 0
             k, hit2 = _march(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, f, p2[:, j], speed2, dq,
-                             kmax, pose, tol, True, m, flags, counter, min_adv)
+                             kmax, pose, tol, True, m, flags, counter, min_adv, last_d, last_j, hit_flags)
             jd[s, f] = j + k  # a distal or drive contact (or the curl limit) stops it; it stays encompassing
