@@ -133,3 +133,26 @@ def test_unreachable_scheduler_is_a_user_error():
     pytest.importorskip("distributed")
     with pytest.raises(SchedulerError, match=r"cannot reach the Dask scheduler at tcp://127\.0\.0\.1:9"):
         connect_scheduler("tcp://127.0.0.1:9", timeout_s=1.0)
+
+
+def test_table_one_reports_measured_comparison():
+    from gripcad.optimise.outputs import json_safe, table_one
+
+    base = _result((1.0, 2.0), objective=3.0)  # top_k E1 1.6, F1 1.4
+    better = CandidateResult(x=(1.1, 2.0), names=("a_mm", "b_mm"), objective=2.5, feasible=True, penalty=0.0,
+                             reason=FailureReason.NONE, scores=(("E1", 1.2), ("F1", 1.3)),
+                             top_k=(("E1", 1.2), ("F1", 1.5)))
+    t = table_one(base, better, None, "gravity")
+    assert t["columns"]["parallel_jaw"] == {"available": False}
+    assert t["columns"]["optimised_adaptive"]["top_k"] == {"E1": 1.2, "F1": 1.5}
+    # measured per object: better on E1, worse on F1; the summed objective is better
+    assert t["comparison"] == {"E1": {"optimised_at_least_baseline_top_k": True},
+                               "F1": {"optimised_at_least_baseline_top_k": False}}
+    assert t["optimised_objective_at_least_baseline"] is True
+    # an infeasible winner is never reported as at least as good, whatever its number
+    bad = _result((5.0, 6.0), objective=obj.infeasible_objective(2.0), feasible=False)
+    assert table_one(base, bad, None, "gravity")["optimised_objective_at_least_baseline"] is False
+    # ferrari-canny: higher Q is better
+    t = table_one(base, better, None, "ferrari-canny")
+    assert t["comparison"]["E1"]["optimised_at_least_baseline_top_k"] is False and not t["lower_is_better"]
+    assert json_safe({"a": [float("nan"), np.float64(2.0)], "b": (float("inf"),)}) == {"a": [None, 2.0], "b": [None]}
