@@ -38,6 +38,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                         "ferrari-canny: L1 epsilon, higher is better")
     p.add_argument("--seed", type=int, default=0, help="grasp sampling seed (default 0)")
     p.add_argument("--include-palm", action="store_true", help="count palm/base contacts (paper: excluded)")
+    p.add_argument("--approach", choices=("retract", "touch"), default="retract",
+                   help="retract (default): back a penetrating open gripper off along its approach axis to the "
+                        "first clear standoff (<= 40 mm); touch: the strict rule, discard it and draw again")
     p.add_argument("--out", default=DEFAULT_OUT, metavar="DIR", help=f"output folder (default {DEFAULT_OUT})")
     p.add_argument("--no-pictures", action="store_true", help="skip the PNG pictures")
     add_object_options(p)
@@ -144,7 +147,7 @@ def run(args) -> int:
     quiet = False  # progress and info go to stderr, so --json keeps stdout clean anyway
     opts = object_options(args)
     cfg = GraspConfig(n_grasps=args.grasps, top_k=args.top_k, metric=args.metric, seed=args.seed,
-                      include_palm=args.include_palm)
+                      include_palm=args.include_palm, approach=args.approach)
     # everything the user can get wrong, before any work or output
     objects = [opts.load(o) for o in args.objects]
     specs = [_parse_spec(s) for s in args.grippers]
@@ -171,6 +174,7 @@ def run(args) -> int:
             done += 1
             _progress(done, n_jobs, f"{obj.name} {label}", quiet)
     doc = {"metric": args.metric, "unit": "N" if args.metric == "gravity" else "-", "top_k": args.top_k,
+           "approach": args.approach,
            "grasps": args.grasps, "seed": args.seed, "cannot_hold": cfg.cannot_hold,
            "objects": [o.name for o in objects], "grippers": labels, "table": table, "files": []}
     out = Path(args.out)
