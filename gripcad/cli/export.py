@@ -23,7 +23,8 @@ def add_parser(subparsers):
     p.add_argument("--params", default=None, metavar="FILE", help="a params TOML file (instead of RUN_DIR)")
     p.add_argument("--template", default=None,
                    help="template name or folder (default: the run's template, else robotiq_like)")
-    p.add_argument("--out", default=None, metavar="DIR", help="output folder (default RUN_DIR/export, or ./export)")
+    p.add_argument("--out", default=None, metavar="DIR",
+                   help="output folder (default RUN_DIR/export, or out/stl/export-<params stem>/)")
     p.add_argument("--bed-mm", nargs=2, type=float, default=None, metavar=("X", "Y"),
                    help="printer bed size in mm for the 3MF plate (default 250 210)")
     p.add_argument("--no-step", action="store_true", help="skip the STEP files")
@@ -60,7 +61,7 @@ def _resolve(args):
         out = Path(args.out) if args.out else run_dir / "export"
     else:
         params_file = Path(args.params)
-        out = Path(args.out) if args.out else Path("export")
+        out = Path(args.out) if args.out else Path("out") / "stl" / f"export-{params_file.stem}"
     return template or "robotiq_like", params_file, run_dir, out
 
 

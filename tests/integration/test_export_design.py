@@ -290,3 +290,17 @@ def test_prusaslicer_slices_an_exported_part(exported, design, tmp_path, part):
     height = doc["stl"][part]["extents_mm"][2]
     top = max(z for z in zs if z <= height + 1.0)  # ignore the final lift
     assert top == pytest.approx(height, abs=0.25)  # within one 0.2 mm layer (+ rounding)
+
+
+def test_export_params_default_out_is_under_out_stl(tmp_path, monkeypatch):
+    """Without --out, `export --params FILE` writes below out/stl/ like every other command, never into ./."""
+    from gripcad.cli import export as export_cli
+
+    params = tmp_path / "mine.toml"
+    params.write_text("palm_width_mm = 25.4\n")
+    monkeypatch.chdir(tmp_path)
+    args = export_cli.add_parser(__import__("argparse").ArgumentParser().add_subparsers()).parse_args(
+        ["--params", str(params)]
+    )
+    _template, _params_file, _run_dir, out = export_cli._resolve(args)
+    assert out == tmp_path.joinpath("out", "stl", "export-mine").relative_to(tmp_path)
