@@ -196,11 +196,14 @@ def pin(d_mm: float, length_mm: float) -> cq.Solid:
     return cylinder_y(0.0, 0.0, d_mm / 2.0, length_mm)
 
 
-def gear_outline(teeth: int, module_mm: float, *, pressure_rad: float = math.radians(20.0), samples: int = 4):
+def gear_outline(teeth: int, module_mm: float, *, pressure_rad: float = math.radians(20.0), samples: int = 4,
+                 backlash_mm: float = 0.0):
     """Closed spur-gear outline (k, 2) mm in the x-z plane, centred at the origin, a tooth centred on +x.
 
     Involute flanks (``samples`` points each) from max(base, root) circle to the tip circle, straight chords
-    across the root (fine for printed gears). Vectorised over teeth.
+    across the root (fine for printed gears). Vectorised over teeth. ``backlash_mm``: the pair's backlash along
+    the pitch circle; each gear's teeth are thinned by half of it (a quarter off each flank), so two gears cut
+    with the same value at the exact centre distance keep that much play (the print clearance).
     """
     z = int(teeth)
     rp = module_mm * z / 2.0
@@ -213,7 +216,8 @@ def gear_outline(teeth: int, module_mm: float, *, pressure_rad: float = math.rad
     t = np.linspace(t_lo, t_hi, samples)
     r = rb * np.sqrt(1.0 + t * t)
     inv = t - np.arctan(t)  # polar angle of the involute
-    half = math.pi / (2.0 * z) + (math.tan(pressure_rad) - pressure_rad)  # half tooth angle at the base circle
+    # half tooth angle at the base circle, less a quarter of the backlash on each flank
+    half = math.pi / (2.0 * z) + (math.tan(pressure_rad) - pressure_rad) - backlash_mm / (4.0 * rp)
     flank = half - inv
     lower = np.stack([-flank, r], axis=1)  # root -> tip
     upper = np.stack([flank[::-1], r[::-1]], axis=1)  # tip -> root
@@ -227,11 +231,14 @@ def gear_outline(teeth: int, module_mm: float, *, pressure_rad: float = math.rad
     return pts[keep]
 
 
-def gear(teeth: int, module_mm: float, thickness_mm: float, bore_r_mm: float, *, teeth_geometry: bool):
-    """A spur gear along y centred at the origin: involute teeth, or (optimiser fidelity) its pitch disc."""
+def gear(teeth: int, module_mm: float, thickness_mm: float, bore_r_mm: float, *, teeth_geometry: bool,
+         backlash_mm: float = 0.0):
+    """A spur gear along y centred at the origin, a tooth centred on +x: involute teeth (``backlash_mm`` as in
+    :func:`gear_outline`), or (optimiser fidelity) its pitch disc. Place it with
+    :mod:`gripcad.cad.gearing` so that its teeth sit in the mating gear's gaps."""
     if teeth_geometry:
-        g = polygon_plate(gear_outline(teeth, module_mm), thickness_mm=thickness_mm, holes=[(0.0, 0.0)],
-                          hole_r_mm=bore_r_mm)
+        g = polygon_plate(gear_outline(teeth, module_mm, backlash_mm=backlash_mm), thickness_mm=thickness_mm,
+                          holes=[(0.0, 0.0)], hole_r_mm=bore_r_mm)
         del g._gc_mesh  # print fidelity: meshed by OCP like every exported part
         return g
     return disc(module_mm * teeth / 2.0, thickness_mm, bore_r_mm=bore_r_mm)

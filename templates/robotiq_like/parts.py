@@ -1,6 +1,6 @@
-"""robotiq_like solid builders (driver, follower, base), each in its part frame. Loaded by template.py from
-this folder by path; every function takes the params, the derived geometry and gripcad.cad.shapes (``sh``)
-explicitly. Lengths mm."""
+"""robotiq_like solid builders (driver, follower, base), each in its part frame, and the baseline picture's
+dimension marks. Loaded by template.py from this folder by path; every solid builder takes the params, the
+derived geometry and gripcad.cad.shapes (``sh``) explicitly. Lengths mm."""
 
 from __future__ import annotations
 
@@ -89,3 +89,15 @@ def base(p, kin, sh, *, servo_offset, z_block_bottom: float, adapter_y: float, f
                             hole_r_mm=p.pin_diameter_mm / 2.0 + c)
               for y0 in (lay.slot_half, -lay.slot_half - p.cheek_thickness_mm)]
     return sh.single_solid(sh.fuse(block, flange, *cheeks, glue=True))
+
+
+def dimension_marks(kin) -> list[tuple[str, tuple[float, float], tuple[float, float]]]:
+    """The design parameters as dimension arrows on the baseline picture (gripper frame x-z, open state)."""
+    r, l_ = kin.geometry["right"], kin.geometry["left"]
+    b, d = r.loop.b, r.loop.d0
+    tip = (d[0] + 12.0, d[1] + r.distal_mm)
+    return [("palm_width_mm", (-l_.loop.b[0], b[1] - 8.0), (b[0], b[1] - 8.0)),
+            ("proximal_length_mm", b, d),
+            ("distal_length_mm", (tip[0], d[1]), tip),
+            ("jaw gap", (-l_.loop.d0[0] + kin.params.pad_inset_mm, d[1] + 30.0),
+             (d[0] - kin.params.pad_inset_mm, d[1] + 30.0))]

@@ -25,6 +25,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from gripcad.cad import BuildResult, PartSpec
+from gripcad.cad.gearing import follower_angle_rad, meshing_angle_rad
 from gripcad.cad.purchased import (
     SERVO_BODY_MM,
     SERVO_HORN_MM,
@@ -304,31 +305,45 @@ class Kinematics(GripperKinematicsMixin):
             st_ok = np.isfinite(poses["follower"][:, 0, 0])
             out = {k: np.matmul(flip, v) for k, v in poses.items()}
             # the gear train sits on the -y side for both fingers: place the left gear and shaft explicitly.
-            # The left gear turns the other way; a half-tooth phase makes its gap face the right gear's tooth.
+            # It turns the other way, phased so that its teeth sit in the right gear's gaps (gearing.py)
             centre = np.array([[-f.loop.a[0], f.loop.a[1]]])
-            theta = math.pi - qd + math.pi / lay.gear_teeth
-            gear = pose_xz(centre, theta, lay.y_gear)
-            shaft = pose_xz(centre, theta, _pin_a_centre(lay, self.params))
-            n = max(gear.shape[0], st_ok.shape[0])
-            gear = np.broadcast_to(gear, (n, 4, 4)).copy()
-            shaft = np.broadcast_to(shaft, (n, 4, 4)).copy()
-            gear[~np.broadcast_to(st_ok, (n,))] = np.nan
-            shaft[~np.broadcast_to(st_ok, (n,))] = np.nan
-            out["driver_gear"] = gear
-            out["pin_a"] = shaft
+            z = lay.gear_teeth
+            theta = follower_angle_rad(qd, 0.0, meshing_angle_rad(z, 0.0, z, math.pi), z, z)
+            n = max(theta.shape[0], st_ok.shape[0])
+            bad = ~np.broadcast_to(st_ok, (n,))
+            for key, y in (("driver_gear", lay.y_gear), ("pin_a", _pin_a_centre(lay, self.params))):
+                T = np.broadcast_to(pose_xz(centre, theta, y), (n, 4, 4)).copy()
+                T[bad] = np.nan
+                out[key] = T
             poses = out
         return {f"{finger}.{k}": v for k, v in poses.items()}
 
     @property
     def touching_pairs(self) -> tuple[tuple[str, str], ...]:
-        """Instance pairs in contact by design: meshing gears, and each coupler resting on its stop dowel."""
+        """Instance pairs in contact by design: each coupler resting on its stop dowel, and the meshing gears
+        (phased, with a backlash of the print clearance: their flanks run 0.14-0.17 mm apart at print fidelity,
+        tangent pitch discs at optimiser fidelity, both inside the part-clearance margin). Overlap still counts."""
         return (("left.driver_gear", "right.driver_gear"), ("right.driver_gear", "servo_pinion"),
                 ("left.coupler", "left.pin_stop"), ("right.coupler", "right.pin_stop"))
 
+    def pinion_poses(self, q_driver_rad) -> np.ndarray:
+        """Poses (m, 4, 4) of the servo pinion: it turns with the servo, the opposite sense to the right driver
+        gear at the gear ratio, phased at q = 0 so that its teeth sit in the driver gear's gaps."""
+        lay = self.layout
+        phase0 = meshing_angle_rad(lay.gear_teeth, 0.0, lay.pinion_teeth, -math.pi / 2.0)  # pinion below A
+        theta = phase0 - self.servo_from_driver_rad(np.atleast_1d(q_driver_rad))
+        return pose_xz(np.array([self.servo_xz_mm]), theta, lay.y_gear)
+
+    def assembly_poses(self, q_driver_rad, q_spring_rad=None) -> dict[str, np.ndarray]:
+        """Poses (m, 4, 4) of every instance; the servo pinion turns with the driver (see pinion_poses)."""
+        out = super().assembly_poses(q_driver_rad, q_spring_rad)
+        out["servo_pinion"] = self.pinion_poses(q_driver_rad)
+        return out
+
     def static_poses(self) -> dict[str, np.ndarray]:
-        """Poses (4, 4) of the fixed parts: base, adapter, servo, servo_pinion (pinion shown at q = 0)."""
-        sx, sz = self.servo_xz_mm
-        pin = pose_xz(np.array([[sx, sz]]), 0.0, self.layout.y_gear)[0]
+        """Poses (4, 4) of the parts mounted on the base: base, adapter, servo, servo_pinion. The pinion turns
+        on the servo shaft: this is its pose at q = 0; assembly_poses turns it with the driver."""
+        pin = self.pinion_poses(0.0)[0]
         servo = translation(*_servo_offset(self))
         adapter = translation(0.0, _adapter_centre_y(self), _base_bottom(self.params, self))
         return {"base": np.eye(4), "adapter": adapter, "servo": servo, "servo_pinion": pin}
@@ -511,13 +526,15 @@ def _build_solids(p: Params, kin: Kinematics, fidelity: str):
             f.pad_z0_mm, f.pad_z0_mm + f.pad_len_mm)
         for base in FINGER_PARTS:
             parts.append(PartSpec(_part(p, base, side), qty, "PLA", True))
-    m = lay.gear_module
+    m, bl = lay.gear_module, p.print_clearance_mm  # backlash of each gear pair = the print clearance
     solids["driver_gear"] = _cached(
-        ("gear", lay.gear_teeth, round(m, 12), p.gear_thickness_mm, p.pin_diameter_mm, teeth),
-        lambda: sh.gear(lay.gear_teeth, m, p.gear_thickness_mm, p.pin_diameter_mm / 2.0, teeth_geometry=teeth))
+        ("gear", lay.gear_teeth, round(m, 12), p.gear_thickness_mm, p.pin_diameter_mm, teeth, bl),
+        lambda: sh.gear(lay.gear_teeth, m, p.gear_thickness_mm, p.pin_diameter_mm / 2.0, teeth_geometry=teeth,
+                        backlash_mm=bl))
     solids["servo_pinion"] = _cached(
-        ("pinion", lay.pinion_teeth, round(m, 12), p.gear_thickness_mm, teeth),
-        lambda: sh.gear(lay.pinion_teeth, m, p.gear_thickness_mm, PINION_BORE_MM / 2.0, teeth_geometry=teeth))
+        ("pinion", lay.pinion_teeth, round(m, 12), p.gear_thickness_mm, teeth, bl),
+        lambda: sh.gear(lay.pinion_teeth, m, p.gear_thickness_mm, PINION_BORE_MM / 2.0, teeth_geometry=teeth,
+                        backlash_mm=bl))
     for name, length in _pin_lengths(lay, p).items():
         solids[name] = _cached(("pin", p.pin_diameter_mm, round(length, 9)),
                                lambda length=length: sh.pin(p.pin_diameter_mm, length))
@@ -584,12 +601,5 @@ def _base(p: Params, kin: Kinematics, sh):
 
 
 def dimension_marks(kin: Kinematics) -> list[tuple[str, tuple[float, float], tuple[float, float]]]:
-    """The design parameters as dimension arrows on the baseline picture (gripper frame x-z, open state)."""
-    r, l_ = kin.geometry["right"], kin.geometry["left"]
-    b, d = r.loop.b, r.loop.d0
-    tip = (d[0] + 12.0, d[1] + r.distal_mm)
-    return [("palm_width_mm", (-l_.loop.b[0], b[1] - 8.0), (b[0], b[1] - 8.0)),
-            ("proximal_length_mm", b, d),
-            ("distal_length_mm", (tip[0], d[1]), tip),
-            ("jaw gap", (-l_.loop.d0[0] + kin.params.pad_inset_mm, d[1] + 30.0),
-             (d[0] - kin.params.pad_inset_mm, d[1] + 30.0))]
+    """The design parameters as dimension arrows on the baseline picture (parts.dimension_marks)."""
+    return _parts().dimension_marks(kin)
