@@ -5,6 +5,7 @@ off by half a tooth does overlap (the check can fail)."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -49,8 +50,17 @@ def test_baseline_passes_every_check_at_print_fidelity(printed):
     assert not any(f.volume_mm3 > 0.0 for f in rep.interferences if {f.a, f.b} in map(set, GEAR_PAIRS))
 
 
-def test_gear_pairs_mesh_with_play_over_the_stroke(printed):
-    _, p, _, meshes, kin = printed
+@pytest.mark.parametrize("palm_width_mm", [None, 5.0, 24.2, 100.0])  # teeth 41/20, 27/14, 40/20, 91/46
+def test_gear_pairs_mesh_with_play_over_the_stroke(printed, palm_width_mm):
+    tpl, p, _, meshes, kin = printed
+    if palm_width_mm is not None:  # other tooth counts: odd and even driver gears, the smallest pinion
+        from gripcad.cad import mesh_part
+
+        p = dataclasses.replace(p, palm_width_mm=palm_width_mm)
+        kin = tpl.kinematics(p)
+        build = tpl.build(p, fidelity="print")
+        assert kin.ok and build.ok, (kin.message, build.message)
+        meshes = {n: mesh_part(build.solids[n], n, "print") for n in ("driver_gear", "servo_pinion")}
     q = np.linspace(0.0, kin.q_limits_rad[1], 161)  # pinion step 0.01 rad: 0.15 mm along its pitch circle
     poses = kin.assembly_poses(q)
     eng, idx = _engine(kin, meshes)
