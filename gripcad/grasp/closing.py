@@ -21,9 +21,15 @@ Semantics (decided by the lead):
   curl_limit_rad`` or ``q_max`` is reached; a distal link -> pinch, the finger stops; a drive link
   (driver/coupler) -> the finger is blocked and stops. Same-step ties: drive beats distal beats proximal.
   A template without a proximal link (``baxter_parallel``) therefore always pinches.
-* Contact: a probe point of a part (its mesh vertices plus area-weighted surface samples at
-  ``point_spacing_mm``, in the part frame) within ``contact_tol_mm`` of the object's SDF. Points are grouped in
-  clusters (<= 8 mm voxels) with bounding spheres, and each instance has one bounding sphere, so a step far
+* Contact: a probe point of a part (its mesh vertices, area-weighted surface samples at ``point_spacing_mm`` and
+  points every ``edge_spacing_mm`` along its convex crease edges, in the part frame) whose object SDF is
+  <= ``contact_tol_mm`` (0: the first state in contact, as the reference's first colliding fcl step). Measured
+  against the fcl reference (scripts/bench_grasps.py), the angle disagreement had three causes: stopping
+  0.25 mm before contact (a slow spring-link point needs > 1 deg to cover it), the 2 mm face samples missing
+  a link's edge that crosses an object ridge (fcl sees the triangles intersect while every face sample is
+  still outside; the edge samples fix it), and the trilinear SDF overestimating clearance by ~0.1 mm at sharp
+  object features (left: < 1/4 of a 0.25-deg step at the fingertip). Points are grouped in
+  clusters (<= 5 mm voxels) with bounding spheres, and each instance has one bounding sphere, so a step far
   from the object costs one SDF lookup per instance.
 * Angles live on a grid of ``q_step_rad`` (0.25 deg default). Steps are sized by distance: with ``d`` a lower
   bound of the clearance of the finger and ``L`` the largest speed (mm/rad) of any vertex of its moving parts,
@@ -64,8 +70,41 @@ class Probe:
     vertices: np.ndarray
 
 
-def make_probe(vertices: np.ndarray, faces: np.ndarray, spacing_mm: float, *, seed: int = 0) -> Probe:
-    """Probe points of a part mesh: vertices (v, 3) mm + area-weighted samples, ~1 per spacing_mm^2."""
+def _edge_samples(v: np.ndarray, f: np.ndarray, spacing_mm: float, crease_deg: float = 20.0) -> np.ndarray:
+    """Points (e, 3) mm every ``spacing_mm`` along the part's convex crease edges (dihedral > ``crease_deg``).
+
+    A convex edge of a link crossing a ridge of the object is the contact the face samples see last: the two
+    meshes intersect (the reference's fcl collide says so) while every face sample is still outside."""
+    if spacing_mm <= 0 or len(f) < 2:
+        return np.zeros((0, 3))
+    e = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
+    fid = np.tile(np.arange(len(f)), 3)
+    order = np.lexsort((e[:, 1], e[:, 0]))
+    e, fid = e[order], fid[order]
+    same = np.all(e[1:] == e[:-1], axis=1)
+    k = np.flatnonzero(same)  # edge shared by faces fid[k], fid[k+1] (manifold meshes: exactly two)
+    tri = v[f]
+    fn = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    fn /= np.maximum(np.linalg.norm(fn, axis=1, keepdims=True), 1e-300)
+    n1, n2 = fn[fid[k]], fn[fid[k + 1]]
+    crease = np.einsum("ij,ij->i", n1, n2) < np.cos(np.radians(crease_deg))
+    # convex: the second face's far vertex lies behind the first face's plane
+    far = tri[fid[k + 1]].sum(axis=1) - v[e[k, 0]] - v[e[k, 1]]
+    convex = np.einsum("ij,ij->i", far - v[e[k, 0]], n1) < 0
+    ed = e[k[crease & convex]]
+    if not len(ed):
+        return np.zeros((0, 3))
+    a, b = v[ed[:, 0]], v[ed[:, 1]]
+    m = np.maximum(np.ceil(np.linalg.norm(b - a, axis=1) / spacing_mm).astype(np.int64) - 1, 0)
+    idx = np.repeat(np.arange(len(ed)), m)
+    t = (np.arange(m.sum()) - np.repeat(np.cumsum(m) - m, m) + 1) / np.repeat(m + 1, m)
+    return a[idx] + t[:, None] * (b[idx] - a[idx])
+
+
+def make_probe(vertices: np.ndarray, faces: np.ndarray, spacing_mm: float, *, seed: int = 0,
+               edge_spacing_mm: float = 0.0) -> Probe:
+    """Probe points of a part mesh: vertices (v, 3) mm + area-weighted samples, ~1 per spacing_mm^2, + points
+    every ``edge_spacing_mm`` along its convex crease edges (0 = none)."""
     v = np.asarray(vertices, dtype=np.float64)
     f = np.asarray(faces, dtype=np.int64)
     tri = v[f]
@@ -77,7 +116,8 @@ def make_probe(vertices: np.ndarray, faces: np.ndarray, spacing_mm: float, *, se
     flip = r.sum(axis=1) > 1
     r[flip] = 1 - r[flip]
     a = tri[face, 0]
-    pts = np.vstack([v, a + r[:, :1] * (tri[face, 1] - a) + r[:, 1:] * (tri[face, 2] - a)])
+    pts = np.vstack([v, a + r[:, :1] * (tri[face, 1] - a) + r[:, 1:] * (tri[face, 2] - a),
+                     _edge_samples(v, f, edge_spacing_mm)])
     cell = np.floor((pts - pts.min(axis=0)) / _CLUSTER_MM).astype(np.int64)
     _, inv = np.unique(cell, axis=0, return_inverse=True)
     inv = inv.ravel()
@@ -133,15 +173,16 @@ class ClosingModel:
 _PROBES: dict[tuple, Probe] = {}
 
 
-def _probe_for(part_mesh, spacing_mm: float) -> Probe:
+def _probe_for(part_mesh, spacing_mm: float, edge_spacing_mm: float = 0.0) -> Probe:
     import hashlib
 
     v = np.ascontiguousarray(part_mesh.vertices, dtype=np.float64)
     f = np.ascontiguousarray(part_mesh.faces, dtype=np.int64)
-    k = (hashlib.blake2b(v.tobytes() + f.tobytes(), digest_size=16).hexdigest(), float(spacing_mm))
+    k = (hashlib.blake2b(v.tobytes() + f.tobytes(), digest_size=16).hexdigest(), float(spacing_mm),
+         float(edge_spacing_mm))
     pr = _PROBES.get(k)
     if pr is None:
-        pr = make_probe(v, part_mesh.faces, spacing_mm)
+        pr = make_probe(v, part_mesh.faces, spacing_mm, edge_spacing_mm=edge_spacing_mm)
         if len(_PROBES) > 256:
             _PROBES.clear()
         _PROBES[k] = pr
@@ -223,7 +264,7 @@ def build_model(kin, part_meshes: dict, config) -> ClosingModel:
             p0[ii] = np.asarray(static[inst.name])[:3, :]
         else:
             p0[ii] = p1[ii, 0]
-    probes = [_probe_for(part_meshes[i.part], config.point_spacing_mm) for i in insts]
+    probes = [_probe_for(part_meshes[i.part], config.point_spacing_mm, config.edge_spacing_mm) for i in insts]
     pts, cs, ce, cc, cr, icl = [], [], [], [], [], []
     np_off = nc_off = 0
     for pr in probes:

@@ -32,13 +32,14 @@ class GraspConfig:
     mass_kg: float | None = param(None, unit="kg", doc="object mass; None = the GraspObject's mass_kg")
     torque_scale_mm: float | None = param(None, unit="mm",
                                           doc="Ferrari-Canny torque scale; None = object's max radius from COM")
-    contact_tol_mm: float = param(0.25, unit="mm", bounds=(0.01, 5.0),
-                                  doc="a link stops when a probe point is this close to the object (the SDF grid "
-                                      "is accurate to ~0.15 mm near the surface)")
-    patch_tol_mm: float = param(1.5, unit="mm", bounds=(0.01, 10.0),
+    contact_tol_mm: float = param(0.0, unit="mm", bounds=(0.0, 5.0),
+                                  doc="a link stops at the first grid state where a probe point's SDF is <= this: "
+                                      "0 = the first state in (grazing) contact, as the fcl reference's first "
+                                      "colliding step; > 0 stops that much before touching")
+    patch_tol_mm: float = param(1.0, unit="mm", bounds=(0.01, 10.0),
                                 doc="probe points this close to the object at the final state form the contact "
-                                    "patch: the pad's compliance under the grip force (printed pads conform by "
-                                    "1-2 mm); a link touching at one corner otherwise gives one point")
+                                    "patch: the pad's compliance under the grip force (~1 mm for printed pads); a "
+                                    "link touching at one corner otherwise gives one point")
     open_penetration_mm: float = param(0.5, unit="mm", bounds=(0.0, 10.0),
                                        doc="an open gripper deeper than this inside the object is a discarded sample")
     approach: str = param("retract", unit="-",
@@ -52,6 +53,8 @@ class GraspConfig:
                                doc="smallest closing step in grid steps (4 = 1 deg), refined by bisection")
     point_spacing_mm: float = param(2.0, unit="mm", bounds=(0.2, 20.0),
                                     doc="spacing of the surface samples that probe each part")
+    edge_spacing_mm: float = param(0.5, unit="mm", bounds=(0.0, 20.0),
+                                   doc="extra probe points along each part's convex crease edges (0 = none)")
     sdf_spacing_mm: float = param(1.0, unit="mm", bounds=(0.2, 10.0), doc="object SDF grid spacing")
     sdf_margin_mm: float = param(12.0, unit="mm", bounds=(1.0, 100.0), doc="SDF grid margin around the object")
     max_points_per_link: int = param(4, unit="-", bounds=(1, 64),

@@ -1,8 +1,8 @@
 """Contacts at the closed state: points on the object surface (object frame), inward normals, link ids.
 
-Every probe point of a part within ``patch_tol_mm`` (GraspConfig, 1.5 mm: the pad's compliance) of the object at
-the final state is a raw contact (the closing itself stops at ``contact_tol_mm`` = 0.25 mm). Per
-(sample, instance) the raw contacts are thinned by farthest-point sampling to at most ``max_points_per_link``
+Every probe point of a part within ``patch_tol_mm`` (GraspConfig, 1.0 mm: the pad's compliance) of the object at
+the final state is a raw contact (the closing itself stops at the first grid state in contact, ``contact_tol_mm``
+= 0). Per (sample, instance) the raw contacts are thinned by farthest-point sampling to at most ``max_points_per_link``
 points, so a link resting flat on a face gives several spread-out points, a link touching an edge one or two.
 Each point is projected onto the object surface along the SDF gradient, ``q = p - s(p) grad s(p)``, and its
 normal is the **object's** inward unit normal ``-grad s`` there (never the collision library's normals).

@@ -201,7 +201,7 @@ _MODEL: list = []  # one entry: (key, kinematics, meshes, model); a design is ev
 def _model_for(kinematics, part_meshes: dict, config: GraspConfig) -> closing.ClosingModel:
     """The closing model, reused while the same kinematics + meshes objects are evaluated on other objects."""
     key = (id(kinematics), tuple((k, id(v)) for k, v in sorted(part_meshes.items())), config.q_step_rad,
-           config.point_spacing_mm)
+           config.point_spacing_mm, config.edge_spacing_mm)
     if _MODEL and _MODEL[0][0] == key and _MODEL[0][1] is kinematics:
         return _MODEL[0][3]
     model = closing.build_model(kinematics, part_meshes, config)

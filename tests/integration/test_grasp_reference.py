@@ -37,30 +37,28 @@ def test_closing_agrees_with_the_fcl_reference(template, egad_dir):
     kin = tpl.kinematics(params)
     meshes = mesh_parts(tpl.build(params), "optimiser")
     obj = load_object("E1", egad_dir=egad_dir)
-    cfg = GraspConfig(n_grasps=30, seed=7)
+    cfg = GraspConfig(n_grasps=40, seed=7)
     model = closing.build_model(kin, meshes, cfg)
     closed = quality.close_object(model, obj, cfg)
     ref = _reference_closer()(kin, meshes, obj)
     n = len(closed.poses)
-    assert n == 30
+    assert n == 40
     modes_equal = angle_ok = verdict_equal = 0
-    slack_deg = math.degrees(0.6 / float(model.speed1.max()))
+    top = math.degrees(ref.q1[-1])  # the reference's 1-deg grid ends below q_max: compare on its range
     for s in range(n):
         st = ref.close_one(closed.poses[s])
         ours = [MODE_NAMES[m] for m in closed.result.finger_mode[s]]
         modes_equal += ours == [x[0] for x in st]
         ref_valid = all(x[0] in ("pinch", "encompassing") for x in st)
         verdict_equal += (closed.mode[s] < 2) == ref_valid
-        # The reference overshoots the true contact by [0, 1) deg; ours stops within 0.25 mm before it, with
-        # ~0.35 mm more from the SDF grid and the 2 mm probe spacing: 0.6 mm of link travel, in degrees at the
-        # finger's fastest point (0.35 deg for robotiq_like's fingertip, 1.6 deg for the slow parallel jaw).
+        # Both closers report the first state in contact on their grid: ours on 0.25 deg, the reference on
+        # 1 deg (overshooting the true contact by [0, 1) deg), so exact detection puts ours within 1 deg of it.
         q_ours = np.degrees(np.concatenate([closed.result.q_spring_rad[s], closed.result.q_driver_rad[s]]))
         q_ref = np.degrees(np.array([x[1] for x in st] + [x[2] for x in st]))
-        q_ours = np.minimum(q_ours, math.degrees(ref.q1[-1]))  # the reference's 1-deg grid ends below q_max
-        angle_ok += bool(np.all((q_ours >= q_ref - 1.0 - slack_deg) & (q_ours <= q_ref + slack_deg)))
-    assert verdict_equal / n >= 0.95
-    assert modes_equal / n >= 0.9
-    assert angle_ok / n >= 0.75, angle_ok / n  # measured 0.80 (robotiq_like, seed 7); the issue asks 0.95
+        angle_ok += bool(np.all(np.abs(np.minimum(q_ours, top) - q_ref) <= 1.0))
+    assert verdict_equal / n >= 0.98, verdict_equal / n
+    assert modes_equal / n >= 0.9, modes_equal / n
+    assert angle_ok / n >= 0.95, angle_ok / n  # the issue's criterion
     if template == "baxter_parallel":
         assert all(m != closing.F_ENCOMPASS for m in closed.result.finger_mode.ravel())
     assert math.isfinite(float(closed.poses.sum()))
