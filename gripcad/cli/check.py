@@ -1,6 +1,8 @@
 """``gripcad check``: every feasibility check of one design, a reviewer's report, exit 3 when any fails.
 
-Writes ``constraints.json`` and ``constraints.html`` into ``--out`` (atomically, only after every check has run),
+Writes ``constraints.json`` and ``constraints.html`` into ``--out`` (default ``out/stl/check-<name>/``, where
+<name> is the preset or the params file's stem, following ``gripcad build``'s ``out/stl/<name>/``; atomically, only
+after every check has run),
 prints a one-screen summary (or, with ``--json``, the constraints.json document) on stdout.
 """
 
@@ -27,8 +29,9 @@ def add_parser(subparsers):
     g = p.add_mutually_exclusive_group()
     g.add_argument("--preset", default=None, help="a preset of the template (default baseline)")
     g.add_argument("--params", default=None, metavar="FILE", help="a params TOML file (on top of the baseline)")
-    p.add_argument("--out", default="gripcad-check", metavar="DIR",
-                   help="folder for constraints.json and constraints.html (default ./gripcad-check)")
+    p.add_argument("--out", default=None, metavar="DIR",
+                   help="folder for constraints.json and constraints.html (default out/stl/check-<name>/, "
+                        "<name> = the preset, or the params file's stem; like gripcad build's out/stl/<name>/)")
     p.add_argument("--fidelity", default="optimiser", help="tessellation fidelity: optimiser (default) or print")
     p.add_argument("--limits", default=None, metavar="FILE",
                    help="TOML file overriding check limits (keys of gripcad.feasibility.config.FeasibilityConfig, "
@@ -56,6 +59,14 @@ def _load(args):
         params = tpl.PRESETS[name]
         label = f"preset {name}"
     return tpl, params, label
+
+
+def default_out(args):
+    """``out/stl/check-<name>/`` (relative to the current directory), <name> as ``gripcad build`` names it."""
+    from pathlib import Path
+
+    name = Path(args.params).stem if args.params else (args.preset or "baseline")
+    return Path("out") / "stl" / f"check-{name}"
 
 
 def _limits(path):
@@ -106,6 +117,7 @@ def run(args) -> int:
     if args.fidelity not in TESSELLATION:
         raise CheckError(f"--fidelity must be one of {', '.join(sorted(TESSELLATION))}, got '{args.fidelity}'")
     tpl, params, label = _load(args)
+    out = args.out if args.out is not None else default_out(args)
     cfg = _limits(args.limits)
     if not args.fast and "n_block_angles" not in _limit_keys(args.limits):
         import dataclasses
@@ -122,10 +134,10 @@ def run(args) -> int:
         from gripcad import atomic
 
         doc = report.report_dict(ev, template_name=tpl.NAME, params=params, config=cfg)
-        paths = [Path(args.out) / "constraints.json"]
+        paths = [Path(out) / "constraints.json"]
         atomic.write_json(paths[0], doc)
     else:
-        paths = list(report.write_report(args.out, ev, template_name=tpl.NAME, params=params, config=cfg))
+        paths = list(report.write_report(out, ev, template_name=tpl.NAME, params=params, config=cfg))
         doc = None
     if args.json:
         print_json(doc if doc is not None else report.report_dict(ev, template_name=tpl.NAME, params=params,

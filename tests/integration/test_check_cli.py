@@ -31,11 +31,14 @@ def test_baseline_check_passes_and_writes_both_files(tmp_path, capsys):
     assert sorted(p.name for p in out.iterdir()) == ["constraints.html", "constraints.json"]
 
 
-def test_failing_design_exits_3_and_json_is_the_only_stdout(tmp_path, capsys):
+def test_failing_design_exits_3_and_json_is_the_only_stdout(tmp_path, capsys, monkeypatch):
     params = tmp_path / "bad.toml"
     params.write_text("palm_width_mm = 80.0\nproximal_length_mm = 30.0\n")
-    out = tmp_path / "rep"
-    assert main(["check", "--params", str(params), "--out", str(out), "--json", "--fast"]) == 3
+    monkeypatch.chdir(tmp_path)
+    # no --out: the default is out/stl/check-<params file stem>/ under the current directory, like gripcad build
+    assert main(["check", "--params", str(params), "--json", "--fast"]) == 3
+    out = tmp_path / "out" / "stl" / "check-bad"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.toml", "out"]
     doc = json.loads(capsys.readouterr().out)
     assert doc["feasible"] is False and doc["reason"] != "none"
     bad = {c["name"] for c in doc["checks"] if not c["passed"]}
@@ -100,11 +103,14 @@ def test_failure_mid_write_leaves_no_partial_report(tmp_path, monkeypatch, capsy
     assert not out2.exists() or list(out2.iterdir()) == []
 
 
-def test_limits_file_sets_the_bed_and_bad_limits_are_user_errors(tmp_path, capsys):
+def test_limits_file_sets_the_bed_and_bad_limits_are_user_errors(tmp_path, capsys, monkeypatch):
     limits = tmp_path / "limits.toml"
     limits.write_text("bed_mm = [80.0, 80.0, 80.0]\n")
-    out = tmp_path / "rep"
-    assert main(["check", "--limits", str(limits), "--out", str(out), "--no-html", "--json", "--fast"]) == 3
+    monkeypatch.chdir(tmp_path)
+    # no --out, no --preset: the default folder is out/stl/check-baseline/ under the current directory
+    assert main(["check", "--limits", str(limits), "--no-html", "--json", "--fast"]) == 3
+    out = tmp_path / "out" / "stl" / "check-baseline"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["limits.toml", "out"]
     doc = json.loads(capsys.readouterr().out)
     bed = next(c for c in doc["checks"] if c["name"] == "bed_fit")
     assert bed["passed"] is False and bed["violation"] > 0 and doc["config"]["bed_mm"]["value"] == [80.0] * 3
