@@ -2,8 +2,9 @@
 
 Run order (and the order of ``FeasibilityReport.checks``):
 
-1. kinematics only (numpy, no CAD): ``jaw_stroke``, ``grip_force``, ``servo_travel``, ``pin_clearance``;
-2. build + tessellate, then per part mesh: ``solid_validity``, ``bed_fit``, ``flat_face``, ``min_wall``, ``payload``;
+1. kinematics only (numpy, no CAD): ``jaw_stroke``, ``grip_force``, ``servo_travel``;
+2. build + tessellate, then per part mesh: ``solid_validity``, ``bed_fit``, ``flat_face``, ``min_wall``, ``payload``,
+   ``pin_clearance`` (the radial pin-in-hole gap measured on the meshes, feasibility/pinfit.py);
 3. expensive, over the sampled motion: ``self_intersection``, ``part_clearance``, ``jaw_closure``.
 
 If any check of 1-2 fails, group 3 is skipped (``Check.skipped=True``, counted by the penalty) unless
@@ -29,12 +30,12 @@ CHECKS: tuple[tuple[str, str, FailureReason, str], ...] = (
     ("jaw_stroke", "mm", FailureReason.STROKE_TOO_SMALL, "required_stroke_mm"),
     ("grip_force", "N", FailureReason.GRIP_FORCE, "min_pad_force_n"),
     ("servo_travel", "rad", FailureReason.SERVO_TRAVEL, "servo_travel_rad"),
-    ("pin_clearance", "mm", FailureReason.PIN_CLEARANCE, "print_clearance_mm"),
     ("solid_validity", "parts", FailureReason.INVALID_SOLID, ""),
     ("bed_fit", "mm", FailureReason.BED_FIT, ""),
     ("flat_face", "mm^2", FailureReason.NO_FLAT_FACE, "flat_face_min_area_mm2"),
     ("min_wall", "mm", FailureReason.WALL_TOO_THIN, "min_wall_mm"),
     ("payload", "kg", FailureReason.PAYLOAD, ""),
+    ("pin_clearance", "mm", FailureReason.PIN_CLEARANCE, "print_clearance_mm"),
     ("self_intersection", "mm^3", FailureReason.SELF_INTERSECTION, "interference_tol_mm3"),
     ("part_clearance", "mm", FailureReason.PART_CLEARANCE, "min_part_clearance_mm"),
     ("jaw_closure", "mm", FailureReason.JAWS_CANNOT_CLOSE, "closing_gap_mm"),
@@ -64,6 +65,7 @@ class Evaluation:
     parallel: object = None  # motion.PoseSet
     encompassing: object = None
     mesh_sha256: str = ""
+    pin_fits: tuple = ()  # pinfit.PinFit per (pin, moving member), measured at the first parallel pose
 
 
 def _limit(cfg: FeasibilityConfig, name: str) -> float:
@@ -164,14 +166,6 @@ def evaluate_full(template, params, *, config: FeasibilityConfig | None = None, 
     checks.append(_check(cfg, "servo_travel", travel,
                          f"servo turns {np.degrees(travel):.1f} deg from open to closed (limit "
                          f"{np.degrees(cfg.servo_travel_rad):.0f} deg)"))
-    joints = tuple(kin.joints)
-    if joints:
-        j_min = min(joints, key=lambda j: j.clearance_mm)
-        ja, jb, jp = joint_members(j_min)
-        checks.append(_check(cfg, "pin_clearance", float(j_min.clearance_mm),
-                             f"tightest joint {ja}-{jb} (pin {jp}), {len(joints)} joints"))
-    else:
-        checks.append(_check(cfg, "pin_clearance", float("inf"), "no pinned joints"))
     lap("kinematics_checks")
 
     # ---- 2. build + per-part checks ------------------------------------------------------------------
@@ -266,7 +260,12 @@ def evaluate_full(template, params, *, config: FeasibilityConfig | None = None, 
                          f"{cfg.payload_kg:g} kg x (1 - {cfg.payload_margin:g})"))
     lap("printability")
 
-    ev = Evaluation(None, kin, build, meshes, tuple(kin.instances), mesh_sha256=meshes_sha256(meshes))
+    fits, frames = _pin_fits(kin, meshes, fidelity)
+    checks.append(_pin_check(cfg, kin, fits))
+    lap("pin_clearance")
+
+    ev = Evaluation(None, kin, build, meshes, tuple(kin.instances), mesh_sha256=meshes_sha256(meshes),
+                    pin_fits=tuple(fits))
     interferences: list[Interference] = []
     n_poses: dict = {}
     cheap_failed = [c.name for c in checks if not c.passed]
@@ -275,7 +274,7 @@ def evaluate_full(template, params, *, config: FeasibilityConfig | None = None, 
     elif any(c.name == "solid_validity" and not c.passed for c in checks):
         checks += _skipped(cfg, EXPENSIVE, "part meshes are not valid solids")
     else:
-        exp, interferences, n_poses = _motion_checks(cfg, kin, meshes, keys, q_closed, world, ev, lap)
+        exp, interferences, n_poses = _motion_checks(cfg, kin, meshes, keys, q_closed, world, ev, lap, frames)
         checks += exp
     checks_t = tuple(checks)
     rep = FeasibilityReport(checks_t, pen.total(checks_t), pen.first_reason(checks_t),
@@ -285,6 +284,79 @@ def evaluate_full(template, params, *, config: FeasibilityConfig | None = None, 
                             curve, tuple(interferences), tuple(rows), n_poses, q_closed)
     ev.report = rep
     return ev
+
+
+_PINFIT_CACHE: dict[bytes, object] = {}
+
+
+def _pin_fits(kin, meshes, fidelity: str):
+    """Mesh-measured fit of every joint's pin in each member it turns in (not the link it rides on), at the
+    first parallel pose. Returns ([PinFit], {(pin, member): (PinFrame, rel_ref (4, 4) pin -> member)}).
+    Cached on the meshes' bytes and both placements (an identical input gives an identical fit)."""
+    from gripcad.cad import TESSELLATION
+    from gripcad.feasibility import pinfit
+
+    inst = {i.name: i for i in kin.instances}
+    todo = []
+    for j in kin.joints:
+        a, b, pin = joint_members(j)
+        if pin is None or pin not in inst or inst[pin].part not in meshes:
+            continue
+        for mem in (a, b):
+            if mem in inst and inst[mem].part in meshes \
+                    and (inst[mem].finger, inst[mem].link) != (inst[pin].finger, inst[pin].link):
+                todo.append((pin, mem, float(j.clearance_mm)))
+    if not todo:
+        return [], {}
+    q0 = np.array([float(kin.q_limits_rad[0])])
+    P = kin.assembly_poses(q0, q0)
+    lin, ang = TESSELLATION.get(fidelity, TESSELLATION["optimiser"])
+    fits, frames = [], {}
+    for pin, mem, declared in todo:
+        Tp = np.asarray(P[pin], dtype=np.float64).reshape(-1, 4, 4)[0]
+        Tm = np.asarray(P[mem], dtype=np.float64).reshape(-1, 4, 4)[0]
+        mp, mm = meshes[inst[pin].part], meshes[inst[mem].part]
+        rel = np.linalg.solve(Tm, Tp)
+        key = b"".join([pin.encode(), mem.encode(), np.float64([declared, lin, ang]).tobytes(),
+                        Tp.tobytes(), Tm.tobytes(), hashlib.sha1(mp.vertices.tobytes()).digest(),
+                        hashlib.sha1(mm.vertices.tobytes() + mm.faces.tobytes()).digest()])
+        hit = _PINFIT_CACHE.get(key)
+        if hit is None:
+            fit, pf = pinfit.measure(pin, mem, mp.vertices, mm.vertices, mm.faces, Tp, Tm, lin_mm=lin,
+                                     ang_rad=ang, declared_mm=declared)
+            if len(_PINFIT_CACHE) > 1024:
+                _PINFIT_CACHE.clear()
+            hit = _PINFIT_CACHE[key] = (fit, pf)
+        fit, pf = hit
+        fits.append(fit)
+        frames[(pin, mem)] = (pf, rel, fit)
+    return fits, frames
+
+
+def _pin_check(cfg, kin, fits) -> Check:
+    """``pin_clearance``: the tightest pin by mesh gap + chord allowance against the print clearance; joints
+    without a pin mesh (or templates without pins) fall back to their declared Joint.clearance_mm."""
+    from gripcad.feasibility import penalty as pen_
+
+    spec = next(c for c in CHECKS if c[0] == "pin_clearance")
+    measured = {f.pin for f in fits}
+    unmeasured = [j for j in kin.joints if joint_members(j)[2] not in measured]
+    cands = []  # (margin, value, limit, detail)
+    for f in fits:
+        lim = cfg.print_clearance_mm - f.chord_mm
+        cands.append((f.gap_mm - lim, f.gap_mm, lim,
+                      f"tightest pin {f.pin} in {f.member}: mesh gap {f.gap_mm:.3f} mm + chord allowance "
+                      f"{f.chord_mm:.3f} mm vs print clearance {cfg.print_clearance_mm:g} mm (declared "
+                      f"{f.declared_mm:.3f} mm); {len(fits)} pin fits measured on the mesh"))
+    for j in unmeasured:
+        a, b, p = joint_members(j)
+        c = float(j.clearance_mm)
+        cands.append((c - cfg.print_clearance_mm, c, cfg.print_clearance_mm,
+                      f"tightest joint {a}-{b} (pin {p}): declared clearance {c:.3f} mm (no pin mesh to measure)"))
+    if not cands:
+        return _check(cfg, "pin_clearance", float("inf"), "no pinned joints")
+    _, value, lim, detail = min(cands, key=lambda c: c[0])
+    return pen_.make_check("pin_clearance", value, lim, spec[1], sense="min", reason=spec[2], detail=detail)
 
 
 def rigidly_attached(poses: np.ndarray, tol: float = 1e-6, n_states: int = 24) -> np.ndarray:
@@ -354,7 +426,22 @@ def _pairs(instances, joints, pad_part: str, *, cross_finger: bool, rigid: np.nd
     return tuple(out), np.array(is_pad, dtype=bool)
 
 
-def _motion_checks(cfg, kin, meshes, keys, q_closed, world, ev, lap):
+def _pin_proofs(pairs, names, poses, frames) -> np.ndarray:
+    """(P,) bool: pin pairs whose pin provably stays clear of its member at every pose of ``poses`` (the
+    mesh-measured gap exceeds the axis drift, feasibility/pinfit.py); their narrow phase is not needed."""
+    from gripcad.feasibility import pinfit
+
+    out = np.zeros(len(pairs), dtype=bool)
+    for k, p in enumerate(pairs):
+        hit = frames.get((names[p.b], names[p.a])) if p.b_is_pin else None
+        if hit is None:
+            continue
+        pf, rel, fit = hit
+        out[k] = pinfit.proves_clear(fit, pinfit.axis_drift_mm(pf, poses[p.b], poses[p.a], rel))
+    return out
+
+
+def _motion_checks(cfg, kin, meshes, keys, q_closed, world, ev, lap, frames=None):
     from gripcad.feasibility import jawgap, motion
     from gripcad.feasibility.interference import InterferenceEngine
 
@@ -372,12 +459,15 @@ def _motion_checks(cfg, kin, meshes, keys, q_closed, world, ev, lap):
     rigid = rigidly_attached(np.concatenate([par.poses, enc.poses], axis=1))
     touching = _touching_pairs(kin, instances)
     pairs_p, pad_p = _pairs(instances, kin.joints, cfg.pad_part, cross_finger=True, rigid=rigid, touching=touching)
+    frames = frames or {}
     res_p = eng.sweep(par.poses, pairs_p, clearance_mm=cfg.min_part_clearance_mm,
-                      volume_tol_mm3=cfg.interference_tol_mm3, motion_tol_mm=cfg.motion_tol_mm)
+                      volume_tol_mm3=cfg.interference_tol_mm3, motion_tol_mm=cfg.motion_tol_mm,
+                      proven_clear=_pin_proofs(pairs_p, names, par.poses, frames))
     lap("interference_parallel")
     pairs_e, _ = _pairs(instances, kin.joints, cfg.pad_part, cross_finger=False, rigid=rigid, touching=touching)
     res_e = eng.sweep(enc.poses, pairs_e, clearance_mm=cfg.min_part_clearance_mm,
-                      volume_tol_mm3=cfg.interference_tol_mm3, motion_tol_mm=cfg.motion_tol_mm)
+                      volume_tol_mm3=cfg.interference_tol_mm3, motion_tol_mm=cfg.motion_tol_mm,
+                      proven_clear=_pin_proofs(pairs_e, names, enc.poses, frames))
     lap("interference_encompassing")
 
     worst_vol: dict[tuple[int, int], float] = {}

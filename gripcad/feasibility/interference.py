@@ -205,7 +205,8 @@ class InterferenceEngine:
         return self._distance_placed(i, j)
 
     def sweep(self, poses: np.ndarray, pairs: tuple[PairSpec, ...], *, clearance_mm: float,
-              volume_tol_mm3: float, motion_tol_mm: float | None = None) -> SweepResult:
+              volume_tol_mm3: float, motion_tol_mm: float | None = None,
+              proven_clear: np.ndarray | None = None) -> SweepResult:
         """Test every pair at every pose.
 
         poses : (I, m, 4, 4) transforms part frame -> gripper frame for every instance (rows of ``self.names``);
@@ -214,6 +215,8 @@ class InterferenceEngine:
         at the poses :func:`thin_by_relative_motion` keeps, and after a distance d a clearance pair skips the
         poses it cannot reach within d - clearance_mm of relative motion (they are certainly clear, so the
         pass/fail of both checks is unchanged; ``min_clearance_mm`` is the min over the poses queried).
+        ``proven_clear`` : optional (P,) bool, pairs another exact argument has proven apart at every pose (a
+        pin whose mesh-measured radial gap exceeds its axis drift, feasibility/pinfit.py); they get no query.
         """
         fcl = self._fcl
         P = len(pairs)
@@ -233,6 +236,8 @@ class InterferenceEngine:
         rad = 0.5 * np.linalg.norm(hi_l - lo_l, axis=1)  # (I,)
         ctr = (poses[..., :3, :3] @ ctr_local[:, None, :, None])[..., 0] + poses[..., :3, 3]  # (I, m, 3)
         sph = np.linalg.norm(ctr[ia] - ctr[ib], axis=-1) - rad[ia, None] - rad[ib, None] <= margin[:, :, 0]
+        if proven_clear is not None:
+            sph &= ~np.asarray(proven_clear, dtype=bool)[:, None]
         active = np.flatnonzero(np.any(sph, axis=1))
         near = np.zeros(sph.shape, dtype=bool)
         contain = np.zeros(sph.shape, dtype=bool)

@@ -35,6 +35,10 @@ def report_dict(ev, *, template_name: str = "", params=None, config=None) -> dic
            "mesh_sha256": ev.mesh_sha256 or None,
            "config": config_as_dict(config or FeasibilityConfig())}
     out.update(rep.as_dict())
+    # pin clearance measured on the mesh next to the template's declared value (feasibility/pinfit.py)
+    out["pin_fits"] = [{"pin": f.pin, "member": f.member, "mesh_gap_mm": f.gap_mm, "chord_allowance_mm": f.chord_mm,
+                        "declared_mm": f.declared_mm, "pin_radius_mm": f.r_pin_mm, "where_mm": list(f.where_mm)}
+                       for f in getattr(ev, "pin_fits", ())]
     return json_safe(out)
 
 

@@ -125,3 +125,28 @@ def test_penalty_grows_as_the_wall_gets_thinner(tpl):
         pens.append(rep.penalty)
     np.testing.assert_allclose(walls, (2.0, 1.75, 1.5), atol=0.05)
     assert all(np.diff(pens) > 0), pens
+
+
+def test_pin_clearance_is_measured_on_the_mesh(tpl, baseline):
+    from gripcad.cad import TESSELLATION
+
+    p, _, _, ev = baseline
+    fits = ev.pin_fits
+    # every joint's pin is measured in each member it turns in (5 joints per finger, one moving member each)
+    assert len(fits) == len(ev.kinematics.joints) and {f.pin for f in fits} == {j.pin for j in ev.kinematics.joints}
+    lin, ang = TESSELLATION["optimiser"]
+    for f in fits:
+        # flat facets on the round hole: the mesh gap under-reads the declared clearance by at most the sagitta
+        r_hole = f.r_pin_mm + f.declared_mm
+        assert f.declared_mm - f.chord_mm <= f.gap_mm <= f.declared_mm + 1e-9
+        assert f.chord_mm == pytest.approx(min(lin, (f.r_pin_mm + f.gap_mm + lin) * (1 - np.cos(ang / 2))))
+        assert f.chord_mm >= r_hole * (1 - np.cos(ang / 2)) - 1e-12
+    c = ev.report.check("pin_clearance")
+    tight = min(fits, key=lambda f: f.gap_mm + f.chord_mm)
+    assert c.passed and c.value == pytest.approx(tight.gap_mm)
+    assert c.limit == pytest.approx(p.print_clearance_mm - tight.chord_mm)
+    assert "mesh gap" in c.detail and "declared" in c.detail
+    # a tighter fit fails on the measured mesh gap, with a positive violation in mm
+    rep = evaluate_full(tpl, _with(tpl, print_clearance_mm=0.1), full=True).report
+    bad = _fails(rep, "pin_clearance", FailureReason.PIN_CLEARANCE)
+    assert bad.value < 0.1 and bad.limit < 0.3 and bad.violation == pytest.approx(bad.limit - bad.value)
