@@ -8,8 +8,8 @@ LP; Ferrari-Canny: epsilon > 0), ``top_k`` is the documented finite ``GraspConfi
 
 A grasp is *valid* (pinch or encompassing) when both fingers stop on a proximal or distal link; a finger that
 reaches its limit without contact, or is blocked on a drive link in parallel mode, makes the sample invalid.
-Pruning (gravity): grasps are scored in order of ``metrics.gravity_lower_bound`` and the LPs stop as soon as
-the bound of the next grasp cannot beat the current k-th best, so the result equals scoring every grasp.
+Gravity: every valid grasp's LP is solved exactly by the numba simplex of ``grasp.lp`` (equal to HiGHS to
+~1e-10 relative, ~30 us per grasp), so no pruning is needed and every score is exact.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gripcad.grasp import closing, contacts, metrics, sampling, sdf
+from gripcad.grasp import closing, contacts, lp, metrics, sampling, sdf
 from gripcad.grasp.config import GraspConfig
 
 MODES = ("pinch", "encompassing", "invalid")
@@ -153,8 +153,8 @@ def close_object(model, obj, config: GraspConfig) -> Closed:
 
 
 def score_grasps(closed: Closed, obj, config: GraspConfig) -> tuple[np.ndarray, int]:
-    """Scores (n,) of every closed sample; inf (gravity) / 0 (Ferrari-Canny) when it cannot hold, and for
-    gravity also for grasps pruned because they cannot enter the top k. Returns (scores, LPs solved)."""
+    """Scores (n,) of every closed sample; inf (gravity) / 0 (Ferrari-Canny) when it cannot hold.
+    Returns (scores, LPs solved)."""
     n = len(closed.mode)
     mass = config.mass_kg if config.mass_kg is not None else float(obj.mass_kg)
     con = closed.contacts
@@ -170,29 +170,13 @@ def score_grasps(closed: Closed, obj, config: GraspConfig) -> tuple[np.ndarray, 
                                               torque_scale_mm=scale, gamma_mm=config.gamma_mm)
         return out, len(valid)
     out = np.full(n, math.inf)
-    lb = np.array([metrics.gravity_lower_bound(con.of(s)[1], mass_kg=mass, mu=config.mu) for s in valid])
-    order = valid[np.argsort(lb, kind="stable")]
-    lb_sorted = np.sort(lb, kind="stable")
-    best: list[float] = []
-    n_lp = 0
-    pos = 0
-    batch = 8
-    while pos < len(order):
-        kth = best[config.top_k - 1] if len(best) >= config.top_k else math.inf
-        if not math.isfinite(lb_sorted[pos]) or lb_sorted[pos] >= kth:
-            break
-        sel = [s for s, b in zip(order[pos:pos + batch], lb_sorted[pos:pos + batch], strict=True) if b < kth]
-        pos += batch
-        vals = metrics.gravity_resistance_batch([con.of(s)[:2] for s in sel], np.zeros(3), mass_kg=mass, mu=config.mu,
-                                                gamma_mm=config.gamma_mm, n_edges=config.n_edges)
-        n_lp += len(sel)
-        for s, v in zip(sel, vals, strict=True):
-            out[s] = v
-            if math.isfinite(v):
-                best.append(float(v))
-        best.sort()
-        batch = min(2 * batch, 64)
-    return out, n_lp
+    if len(valid):
+        # every valid grasp, exactly (numba simplex, ~30 us each; equal to HiGHS, see grasp/lp.py)
+        off = np.concatenate([[0], np.cumsum(con.offsets[valid + 1] - con.offsets[valid])])
+        rows = np.concatenate([np.arange(con.offsets[s], con.offsets[s + 1]) for s in valid])
+        out[valid] = lp.gravity_batch(con.points[rows], con.normals[rows], off, np.zeros(3), mass_kg=mass,
+                                      mu=config.mu, gamma_mm=config.gamma_mm, n_edges=config.n_edges)
+    return out, len(valid)
 
 
 _MODEL: list = []  # one entry: (key, kinematics, meshes, model); a design is evaluated on several objects
