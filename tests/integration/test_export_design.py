@@ -304,3 +304,41 @@ def test_export_params_default_out_is_under_out_stl(tmp_path, monkeypatch):
     )
     _template, _params_file, _run_dir, out = export_cli._resolve(args)
     assert out == tmp_path.joinpath("out", "stl", "export-mine").relative_to(tmp_path)
+
+
+_SAVITAR_READ = r"""
+import json, sys, zipfile
+import Savitar  # Cura's own 3MF reader (libSavitar), Debian package python3-savitar
+with zipfile.ZipFile(sys.argv[1]) as z:
+    scene = Savitar.ThreeMFParser().parse(z.open("3D/3dmodel.model").read())
+nodes = []
+for n in scene.getSceneNodes():
+    md = n.getMeshData()
+    t = [float(v) for v in n.getTransformation().split()]
+    nodes.append({"name": n.getName(), "n_vertices": len(md.getVerticesAsBytes()) // 12,
+                  "n_faces": len(md.getFacesAsBytes()) // 12, "translation": t[9:12]})
+print(json.dumps({"unit": scene.getUnit(), "nodes": nodes}))
+"""
+
+
+def test_cura_reader_opens_plate(exported):
+    """Cura reads 3MF through libSavitar: Debian's python3-savitar (system Python) must load every copy on the
+    plate with its name, its full mesh, in millimetres, at the writer's placement."""
+    import subprocess
+
+    from gripcad.export.threemf import check_3mf
+
+    out, _ = exported
+    plate = out / "print" / "plate.3mf"
+    chk = check_3mf(plate)
+    proc = subprocess.run(["/usr/bin/python3", "-c", _SAVITAR_READ, str(plate)], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 0, f"python3-savitar (.ci/apt-packages) failed: {proc.stderr[-400:]}"
+    doc = json.loads(proc.stdout)
+    assert doc["unit"] == "millimeter"
+    assert len(doc["nodes"]) == chk.n_items
+    for node, k, t in zip(doc["nodes"], chk.item_object_index, chk.item_translations_mm, strict=True):
+        v, f = chk.meshes[k]
+        assert node["name"] == chk.object_names[k]
+        assert (node["n_vertices"], node["n_faces"]) == (len(v), len(f))
+        assert node["translation"] == pytest.approx(list(t), abs=1e-4)
