@@ -441,6 +441,32 @@ def _pin_proofs(pairs, names, poses, frames) -> np.ndarray:
     return out
 
 
+def _covered_by_parallel(kin, names, par, enc, pairs, world) -> np.ndarray:
+    """(P, m_enc) bool: encompassing states at which both instances of a pair sit exactly where they sit in
+    the parallel state of the same driver angle, inside the parallel sweep's range. The pair's relative
+    placement there IS a parallel one, which the parallel sweep (it tests every pair of ``pairs`` too: the
+    encompassing pairs are a subset) already covers within the motion tolerance. Typical: the base, the driver,
+    its gears and pins, which follow the driver angle alone whatever the curl."""
+    from gripcad.feasibility import motion
+
+    qd = enc.q_driver_rad
+    P = np.zeros((len(pairs), qd.size), dtype=bool)
+    if not len(pairs) or par.q_driver_rad.size < 2:
+        return P
+    in_range = (qd >= par.q_driver_rad.min()) & (qd <= par.q_driver_rad.max())
+    if not np.any(in_range):
+        return P
+    sel = np.flatnonzero(in_range)
+    ref = motion._apply(world, motion.stack_poses(kin.assembly_poses(qd[sel], qd[sel]), names, sel.size))
+    got = enc.poses[:, sel]
+    scale = 1.0 + float(np.nanmax(np.abs(got[..., :3, 3]))) if np.any(np.isfinite(got)) else 1.0
+    same = np.zeros((len(names), qd.size), dtype=bool)
+    same[:, sel] = np.all(np.abs(ref - got) <= 1e-9 * scale, axis=(2, 3))  # NaN (unreachable) compares False
+    ia = np.array([p.a for p in pairs])
+    ib = np.array([p.b for p in pairs])
+    return same[ia] & same[ib]
+
+
 def _motion_checks(cfg, kin, meshes, keys, q_closed, world, ev, lap, frames=None):
     from gripcad.feasibility import jawgap, motion
     from gripcad.feasibility.interference import InterferenceEngine
@@ -467,7 +493,8 @@ def _motion_checks(cfg, kin, meshes, keys, q_closed, world, ev, lap, frames=None
     pairs_e, _ = _pairs(instances, kin.joints, cfg.pad_part, cross_finger=False, rigid=rigid, touching=touching)
     res_e = eng.sweep(enc.poses, pairs_e, clearance_mm=cfg.min_part_clearance_mm,
                       volume_tol_mm3=cfg.interference_tol_mm3, motion_tol_mm=cfg.motion_tol_mm,
-                      proven_clear=_pin_proofs(pairs_e, names, enc.poses, frames))
+                      proven_clear=_pin_proofs(pairs_e, names, enc.poses, frames),
+                      covered=_covered_by_parallel(kin, names, par, enc, pairs_e, world))
     lap("interference_encompassing")
 
     worst_vol: dict[tuple[int, int], float] = {}

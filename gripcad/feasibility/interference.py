@@ -206,7 +206,7 @@ class InterferenceEngine:
 
     def sweep(self, poses: np.ndarray, pairs: tuple[PairSpec, ...], *, clearance_mm: float,
               volume_tol_mm3: float, motion_tol_mm: float | None = None,
-              proven_clear: np.ndarray | None = None) -> SweepResult:
+              proven_clear: np.ndarray | None = None, covered: np.ndarray | None = None) -> SweepResult:
         """Test every pair at every pose.
 
         poses : (I, m, 4, 4) transforms part frame -> gripper frame for every instance (rows of ``self.names``);
@@ -217,6 +217,11 @@ class InterferenceEngine:
         pass/fail of both checks is unchanged; ``min_clearance_mm`` is the min over the poses queried).
         ``proven_clear`` : optional (P,) bool, pairs another exact argument has proven apart at every pose (a
         pin whose mesh-measured radial gap exceeds its axis drift, feasibility/pinfit.py); they get no query.
+        ``covered`` : optional (P, m) bool, states at which the pair's relative placement is one another sweep
+        already covers with the same motion-tolerance guarantee (feasibility/evaluate.py: encompassing states
+        whose two instances sit exactly where they sit in a parallel state of the parallel sweep's range). They
+        are not tested; the first uncovered state after a covered run starts a new thinning bucket, so every
+        uncovered state stays within ``motion_tol_mm`` of a state tested here.
         """
         fcl = self._fcl
         P = len(pairs)
@@ -248,6 +253,7 @@ class InterferenceEngine:
             A, B = ia[active], ib[active]
             rel_R, rel_t = relative_poses(poses[A], poses[B])  # (P', m, ...)
             cand = sph[active]
+            cov = None if covered is None else np.asarray(covered, dtype=bool)[active]
             if motion_tol_mm is not None and cand.shape[1] > 1:
                 half = 0.5 * (hi_l[B] - lo_l[B])
                 pin = np.array([pairs[k].b_is_pin for k in active])
@@ -255,8 +261,12 @@ class InterferenceEngine:
                     axis_only = np.where(half == half.max(axis=1, keepdims=True), half, 0.0)
                     half = np.where(pin[:, None], axis_only, half)
                 step = relative_step(rel_R, rel_t, ctr_local[B], half)
+                if cov is not None:  # leaving a covered run: force a new bucket (and a larger cum: still a bound)
+                    step = np.where(cov[:, :-1] & ~cov[:, 1:], np.maximum(step, 2.0 * motion_tol_mm), step)
                 cand &= thin_by_relative_motion(step, motion_tol_mm)
                 cum[active, 1:] = np.cumsum(np.where(np.isfinite(step), step, np.inf), axis=1)
+            if cov is not None:
+                cand &= ~cov
             # broad phase 2, only where the spheres meet: b's box in a's OWN frame against a's tight box and
             # the other way round (frame-invariant); a gap > margin on any axis proves separation
             pi, ki = np.nonzero(cand)

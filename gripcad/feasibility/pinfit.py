@@ -78,45 +78,50 @@ def to_pin_frame(pf: PinFrame, T_pin: np.ndarray, T_member: np.ndarray, vertices
     return w[:, pf.perm]
 
 
-_PAIRS = np.array([(i, j) for i in range(9) for j in range(i + 1, 9)], dtype=np.int64)  # (36, 2)
 
 
 def axis_distance(tri: np.ndarray, z0: float, z1: float) -> tuple[float, np.ndarray]:
     """Least distance (mm) from the z axis of the triangles ``tri`` (N, 3, 3) clipped to z0 <= z <= z1, and the
     nearest point (3,) (NaN when no triangle reaches the slab: distance +inf).
 
-    Each clipped triangle is the convex hull of its vertices inside the slab and its edges' crossings of the
-    two planes (<= 9 candidate points). Projected on xy, its distance to the origin is 0 when the axis pierces
-    it inside the slab, else the least distance to a segment between two candidate points (the hull's edges are
-    among them and every such segment lies inside the hull). Vectorised over triangles.
+    A clipped triangle is a convex polygon whose boundary is made of (i) the part of each edge inside the slab
+    (one interval of the edge, z being linear along it) and (ii) the chord where each plane z = z0, z1 cuts the
+    triangle (between its crossings of two edges). Projected on xy, its distance to the origin is 0 when the
+    axis pierces it inside the slab, else the least distance to those <= 9 boundary segments. Vectorised.
     """
     tri = np.asarray(tri, dtype=np.float64)
     z = tri[..., 2]
     keep = (z.max(axis=1) >= z0) & (z.min(axis=1) <= z1)
-    tri, z = tri[keep], z[keep]
+    tri = tri[keep]
     if tri.shape[0] == 0:
         return np.inf, np.full(3, np.nan)
     a, b = tri, np.roll(tri, -1, axis=1)  # edges (N, 3, 3): a -> b
-    za, zb = a[..., 2], b[..., 2]
-    pts = [a]
-    ok = [(z >= z0) & (z <= z1)]
-    for c in (z0, z1):
-        dz = zb - za
-        cross = (za - c) * (zb - c) < 0.0
-        t = np.where(cross, (c - za) / np.where(cross, dz, 1.0), 0.0)
-        pts.append(a + t[..., None] * (b - a))
-        ok.append(cross)
-    P = np.concatenate(pts, axis=1)  # (N, 9, 3)
-    V = np.concatenate(ok, axis=1)  # (N, 9)
-    rho = np.where(V, np.hypot(P[..., 0], P[..., 1]), np.inf)
-    upper = float(rho.min())  # a point of some clipped triangle: the answer is <= this
-    # lower bound per triangle: distance of its xy box to the origin; only those that can beat ``upper`` stay
-    lo, hi = tri[..., :2].min(axis=1), tri[..., :2].max(axis=1)
-    lb = np.hypot(np.maximum(np.maximum(lo, -hi), 0.0)[:, 0], np.maximum(np.maximum(lo, -hi), 0.0)[:, 1])
-    s = lb <= upper
-    tri, P, V, rho = tri[s], P[s], V[s], rho[s]
-    best = rho.min(axis=1)
-    arg_pt = P[np.arange(P.shape[0]), rho.argmin(axis=1)]
+    za, dz = a[..., 2], b[..., 2] - a[..., 2]
+    flat = np.abs(dz) < 1e-15
+    dzs = np.where(flat, 1.0, dz)
+    t0, t1 = (z0 - za) / dzs, (z1 - za) / dzs
+    lo = np.where(flat, 0.0, np.maximum(np.minimum(t0, t1), 0.0))
+    hi = np.where(flat, 1.0, np.minimum(np.maximum(t0, t1), 1.0))
+    ok_edge = np.where(flat, (za >= z0) & (za <= z1), lo <= hi)
+    S0 = [a + lo[..., None] * (b - a)]  # (N, 3, 3) edge pieces inside the slab
+    S1 = [a + hi[..., None] * (b - a)]
+    ok = [ok_edge]
+    for t in (t0, t1):  # chords of the two planes: segments between crossings on two different edges
+        c_ok = ~flat & (t >= 0.0) & (t <= 1.0)
+        X = a + np.clip(t, 0.0, 1.0)[..., None] * (b - a)
+        for i, j in ((0, 1), (1, 2), (2, 0)):
+            S0.append(X[:, i:i + 1])
+            S1.append(X[:, j:j + 1])
+            ok.append((c_ok[:, i] & c_ok[:, j])[:, None])
+    A, B, V = np.concatenate(S0, axis=1), np.concatenate(S1, axis=1), np.concatenate(ok, axis=1)  # (N, 9, ..)
+    ab = B[..., :2] - A[..., :2]
+    L2 = (ab * ab).sum(-1)
+    t = np.clip(-(A[..., :2] * ab).sum(-1) / np.where(L2 > 0, L2, 1.0), 0.0, 1.0)
+    Q = A + t[..., None] * (B - A)
+    dq = np.where(V, np.hypot(Q[..., 0], Q[..., 1]), np.inf)
+    k = dq.argmin(axis=1)
+    rows = np.arange(tri.shape[0])
+    best, pt = dq[rows, k], Q[rows, k]
     # axis piercing the triangle inside the slab (2-D barycentric of the origin)
     e1, e2 = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
     det = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
@@ -126,25 +131,10 @@ def axis_distance(tri: np.ndarray, z0: float, z1: float) -> tuple[float, np.ndar
     v = (-tri[:, 0, 1] * e1[:, 0] + tri[:, 0, 0] * e1[:, 1]) / dd
     zh = tri[:, 0, 2] + u * e1[:, 2] + v * e2[:, 2]
     pierce = nz & (u >= 0) & (v >= 0) & (u + v <= 1) & (zh >= z0) & (zh <= z1)
-    # segments between candidate points
-    A, B = P[:, _PAIRS[:, 0], :2], P[:, _PAIRS[:, 1], :2]  # (N, 36, 2)
-    ab = B - A
-    L2 = (ab * ab).sum(-1)
-    t = np.clip(-(A * ab).sum(-1) / np.where(L2 > 0, L2, 1.0), 0.0, 1.0)
-    Q = A + t[..., None] * ab
-    dq = np.where(V[:, _PAIRS[:, 0]] & V[:, _PAIRS[:, 1]], np.hypot(Q[..., 0], Q[..., 1]), np.inf)
-    seg_best = dq.min(axis=1)
-    better = seg_best < best
-    k3 = dq.argmin(axis=1)
-    rows = np.arange(P.shape[0])
-    tq = t[rows, k3][:, None]
-    seg_pt = P[rows, _PAIRS[k3, 0]] + tq * (P[rows, _PAIRS[k3, 1]] - P[rows, _PAIRS[k3, 0]])
-    best = np.where(better, seg_best, best)
-    arg_pt = np.where(better[:, None], seg_pt, arg_pt)
     best = np.where(pierce, 0.0, best)
-    arg_pt = np.where(pierce[:, None], np.column_stack([np.zeros((zh.size, 2)), zh]), arg_pt)
+    pt = np.where(pierce[:, None], np.column_stack([np.zeros((zh.size, 2)), zh]), pt)
     i = int(np.argmin(best))
-    return float(best[i]), arg_pt[i]
+    return float(best[i]), pt[i]
 
 
 @dataclass(frozen=True)
@@ -210,8 +200,9 @@ def axis_drift_mm(pf: PinFrame, T_pin: np.ndarray, T_member: np.ndarray, rel_ref
     displacement of a segment point is affine along the segment, so its maximum is at an end point.
     NaN poses count as unbounded (inf)."""
     e = pf.ends()
-    rel = np.linalg.solve(T_member, T_pin)  # pin -> member frame, (m, 4, 4)
-    pts = np.einsum("mab,eb->mea", rel[:, :3, :3], e) + rel[:, None, :3, 3]  # (m, 2, 3)
+    # rigid inverse of the member pose: p_member = Rm^T (Tp e - tm)
+    w = np.einsum("mab,eb->mea", T_pin[:, :3, :3], e) + T_pin[:, None, :3, 3] - T_member[:, None, :3, 3]
+    pts = np.einsum("mba,meb->mea", T_member[:, :3, :3], w)  # (m, 2, 3)
     ref = e @ rel_ref[:3, :3].T + rel_ref[:3, 3]
     d = np.linalg.norm(pts - ref, axis=-1)
     if not np.all(np.isfinite(d)):

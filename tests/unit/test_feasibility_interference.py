@@ -145,3 +145,21 @@ def test_relative_step_bounds_corner_motion_and_is_exact_for_a_turning_pin():
     exact = 2 * np.sin(0.25) * np.hypot(1.5, 1.5)
     assert relative_step(R, t, ctr, half)[0, 0] == pytest.approx(exact, rel=1e-9)
     assert corner_motion(R, t) == pytest.approx(exact, rel=1e-9)
+
+
+def test_covered_states_are_not_tested_and_the_next_uncovered_one_is(engine):
+    # b overlaps a by 1 mm along x (10 x 10 x 1 = 100 mm^3) and barely moves: thinning keeps the first and
+    # last states only; with state 0 covered by another sweep the first uncovered state must be tested
+    m = 9
+    P = _poses(np.linspace(9.0, 9.0 + 1e-3, m))
+    pairs = (PairSpec(0, 1, clearance=False),)
+    kw = dict(clearance_mm=0.2, volume_tol_mm3=0.5, motion_tol_mm=1.0)
+    plain = engine.sweep(P, pairs, **kw)
+    assert plain.n_fcl == 2 and plain.first_hit[0] == 0
+    cov = np.zeros((1, m), dtype=bool)
+    cov[0, 0] = True
+    part = engine.sweep(P, pairs, covered=cov, **kw)
+    assert part.n_fcl == 2 and part.first_hit[0] == 1
+    assert part.max_volume_mm3[0] == pytest.approx(plain.max_volume_mm3[0], rel=1e-3)
+    everything = engine.sweep(P, pairs, covered=np.ones((1, m), dtype=bool), **kw)
+    assert everything.n_fcl == 0 and everything.first_hit[0] == -1
