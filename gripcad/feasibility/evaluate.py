@@ -367,11 +367,13 @@ def rigidly_attached(poses: np.ndarray, tol: float = 1e-6, n_states: int = 24) -
     if ok.size == 0:
         ok = np.array([0])
     P = poses[:, ok[np.unique(np.linspace(0, ok.size - 1, min(n_states, ok.size)).astype(np.int64))]]
+    # i and j are one body iff T_i^-1 T_j is constant iff their world motions D(s) = T(s) T(0)^-1 agree at every
+    # state (T_j = T_i C gives D_j = T_i(s) C C^-1 T_i(0)^-1 = D_i): compare motions, O(I) matrix products
     R, t = P[..., :3, :3], P[..., :3, 3]  # (I, s, 3, 3), (I, s, 3)
-    RT = np.swapaxes(R, -1, -2)
-    rel_R = RT[:, None] @ R[None, :]  # (I, I, s, 3, 3)
-    rel_t = (RT[:, None] @ (t[None, :] - t[:, None])[..., None])[..., 0]  # (I, I, s, 3)
-    dev = np.abs(rel_R - rel_R[:, :, :1]).max(axis=(2, 3, 4)) + np.abs(rel_t - rel_t[:, :, :1]).max(axis=(2, 3))
+    DR = R @ np.swapaxes(R[:, :1], -1, -2)  # (I, s, 3, 3)
+    Dt = t - (DR @ t[:, :1, :, None])[..., 0]  # (I, s, 3)
+    D = np.concatenate([DR.reshape(DR.shape[0], DR.shape[1], 9), Dt], axis=-1).reshape(DR.shape[0], -1)
+    dev = np.abs(D[:, None, :] - D[None, :, :]).max(axis=-1)
     return dev < tol * (1.0 + np.abs(t).max())
 
 

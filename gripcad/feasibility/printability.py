@@ -141,8 +141,14 @@ def flat_face(vertices: np.ndarray, faces: np.ndarray, *, key: str | None = None
     n_q = np.round(normals[good] * 1e3).astype(np.int64)
     d = np.einsum("ij,ij->i", normals[good], centroids[good])
     d_q = np.round(d / (10 * plane_tol_mm)).astype(np.int64)
-    keys = np.concatenate([n_q, d_q[:, None]], axis=1)
-    uniq, inv = np.unique(keys, axis=0, return_inverse=True)
+    if d_q.size and np.abs(d_q).max() < 2 ** 29:
+        # one int64 per face (11 bits per normal component, 30 for the offset): a bijective packing of the
+        # (normal, offset) key, so the groups are those of np.unique(axis=0), at a fraction of its cost
+        nb = n_q + 1024
+        packed = (((nb[:, 0] << 11) | nb[:, 1]) << 11 | nb[:, 2]) << 30 | (d_q + 2 ** 29)
+        uniq, inv = np.unique(packed, return_inverse=True)
+    else:
+        uniq, inv = np.unique(np.concatenate([n_q, d_q[:, None]], axis=1), axis=0, return_inverse=True)
     inv = inv.ravel()
     g_area = np.bincount(inv, weights=area[good], minlength=len(uniq))
     g_n = np.zeros((len(uniq), 3))

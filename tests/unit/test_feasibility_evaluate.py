@@ -198,3 +198,29 @@ def test_invalid_solid_build_fails_solid_validity_and_skips_the_rest():
     assert rep.reason is FailureReason.INVALID_SOLID and np.isfinite(rep.penalty) and rep.penalty > 50
     assert all(rep.check(n).skipped for n in ("bed_fit", "min_wall", "self_intersection", "jaw_closure"))
     assert rep.check("jaw_stroke").passed  # the kinematic checks still ran
+
+
+def test_rigidly_attached_groups_bodies_by_their_motion():
+    from scipy.spatial.transform import Rotation
+
+    from gripcad.feasibility.evaluate import rigidly_attached
+
+    rng = np.random.default_rng(3)
+    m = 30
+
+    def motion():
+        T = np.tile(np.eye(4), (m, 1, 1))
+        T[:, :3, :3] = Rotation.from_rotvec(rng.normal(size=(m, 3))).as_matrix()
+        T[:, :3, 3] = rng.uniform(-100, 100, (m, 3))
+        return T
+
+    C = np.eye(4)
+    C[:3, :3], C[:3, 3] = Rotation.from_rotvec([0.3, -0.2, 1.0]).as_matrix(), [5.0, -7.0, 2.0]
+    A, B = motion(), motion()
+    B_almost = B @ C
+    B_almost[17, :3, 3] += 0.5  # leaves its carrier at one state only
+    P = np.stack([A, A @ C, B, B_almost, B @ C])
+    P[:, 4] = np.nan  # an unreachable state is ignored
+    rigid = rigidly_attached(P, n_states=m)
+    assert rigid[0, 1] and rigid[1, 0] and rigid[2, 4] and rigid.diagonal().all()
+    assert not rigid[0, 2] and not rigid[2, 3] and not rigid[3, 4] and not rigid[1, 4]
