@@ -50,6 +50,7 @@ ROLE_CODES = {"ground": 0, "drive": 1, "proximal": 2, "distal": 3}
 F_MISSED, F_PINCH, F_ENCOMPASS, F_BLOCKED = 0, 1, 2, 3
 FINGER_MODES = ("missed", "pinch", "encompassing", "blocked")
 _CLUSTER_MM = 5.0
+_SUPER = 3  # a super-cluster is 3 x 3 x 3 cluster voxels (15 mm)
 
 
 @dataclass(frozen=True, eq=False)
@@ -57,7 +58,8 @@ class Probe:
     """Probe points of one part (part frame), sorted by cluster.
 
     points : (p, 3) mm; cl_start/cl_end : (c,) index ranges into points; cl_centre (c, 3) mm; cl_radius (c,) mm;
-    centre (3,), radius: bounding sphere of the part (mm); vertices : (v, 3) mm (for speed bounds).
+    centre (3,), radius: bounding sphere of the part (mm); vertices : (v, 3) mm (for speed bounds); sc_*: the
+    clusters grouped in super-clusters with bounding spheres (a second level of the early-out).
     """
 
     points: np.ndarray
@@ -68,6 +70,10 @@ class Probe:
     centre: np.ndarray
     radius: float
     vertices: np.ndarray
+    sc_start: np.ndarray  # (s,) super-cluster ranges into the clusters (15 mm voxels)
+    sc_end: np.ndarray
+    sc_centre: np.ndarray  # (s, 3)
+    sc_radius: np.ndarray  # (s,)
 
 
 def _edge_samples(v: np.ndarray, f: np.ndarray, spacing_mm: float, crease_deg: float = 20.0) -> np.ndarray:
@@ -119,7 +125,8 @@ def make_probe(vertices: np.ndarray, faces: np.ndarray, spacing_mm: float, *, se
     pts = np.vstack([v, a + r[:, :1] * (tri[face, 1] - a) + r[:, 1:] * (tri[face, 2] - a),
                      _edge_samples(v, f, edge_spacing_mm)])
     cell = np.floor((pts - pts.min(axis=0)) / _CLUSTER_MM).astype(np.int64)
-    _, inv = np.unique(cell, axis=0, return_inverse=True)
+    sup = cell // _SUPER
+    _, inv = np.unique(np.hstack([sup, cell]), axis=0, return_inverse=True)  # clusters of a super are adjacent
     inv = inv.ravel()
     order = np.argsort(inv, kind="stable")
     pts = pts[order]
@@ -131,8 +138,15 @@ def make_probe(vertices: np.ndarray, faces: np.ndarray, spacing_mm: float, *, se
     rad = np.array([np.linalg.norm(pts[s:e] - c, axis=1).max() for s, e, c in zip(start, end, centre, strict=True)])
     lo, hi = v.min(axis=0), v.max(axis=0)
     bc = 0.5 * (lo + hi)
+    csup = sup[order][start]  # (c, 3) super cell of each cluster
+    brk = np.flatnonzero(np.any(csup[1:] != csup[:-1], axis=1)) + 1
+    s_start = np.concatenate([[0], brk]).astype(np.int64)
+    s_end = np.append(s_start[1:], nc).astype(np.int64)
+    s_centre = np.array([pts[start[a]:end[b - 1]].mean(axis=0) for a, b in zip(s_start, s_end, strict=True)])
+    s_rad = np.array([np.linalg.norm(pts[start[a]:end[b - 1]] - c, axis=1).max()
+                      for a, b, c in zip(s_start, s_end, s_centre, strict=True)])
     return Probe(np.ascontiguousarray(pts), start.astype(np.int64), end.astype(np.int64), centre, rad, bc,
-                 float(np.linalg.norm(pts - bc, axis=1).max()), v)
+                 float(np.linalg.norm(pts - bc, axis=1).max()), v, s_start, s_end, s_centre, s_rad)
 
 
 @dataclass(frozen=True, eq=False)
@@ -156,6 +170,11 @@ class ClosingModel:
     cl_centre: np.ndarray     # (C, 3)
     cl_radius: np.ndarray
     inst_cl: np.ndarray       # (I, 2) cluster range per instance
+    sc_start: np.ndarray      # (S,) cluster range per super-cluster
+    sc_end: np.ndarray
+    sc_centre: np.ndarray     # (S, 3)
+    sc_radius: np.ndarray     # (S,)
+    inst_sc: np.ndarray       # (I, 2) super-cluster range per instance
     inst_centre: np.ndarray   # (I, 3)
     inst_radius: np.ndarray   # (I,)
     p0: np.ndarray
@@ -266,7 +285,8 @@ def build_model(kin, part_meshes: dict, config) -> ClosingModel:
             p0[ii] = p1[ii, 0]
     probes = [_probe_for(part_meshes[i.part], config.point_spacing_mm, config.edge_spacing_mm) for i in insts]
     pts, cs, ce, cc, cr, icl = [], [], [], [], [], []
-    np_off = nc_off = 0
+    ss, se, sc, sr, isc = [], [], [], [], []
+    np_off = nc_off = ns_off = 0
     for pr in probes:
         pts.append(pr.points)
         cs.append(pr.cl_start + np_off)
@@ -274,8 +294,14 @@ def build_model(kin, part_meshes: dict, config) -> ClosingModel:
         cc.append(pr.cl_centre)
         cr.append(pr.cl_radius)
         icl.append((nc_off, nc_off + len(pr.cl_start)))
+        ss.append(pr.sc_start + nc_off)
+        se.append(pr.sc_end + nc_off)
+        sc.append(pr.sc_centre)
+        sr.append(pr.sc_radius)
+        isc.append((ns_off, ns_off + len(pr.sc_start)))
         np_off += len(pr.points)
         nc_off += len(pr.cl_start)
+        ns_off += len(pr.sc_start)
     speed1 = np.zeros(n_i)
     speed2 = np.zeros(n_i)
     for ii, pr in enumerate(probes):
@@ -302,7 +328,8 @@ def build_model(kin, part_meshes: dict, config) -> ClosingModel:
                   for ii, i in enumerate(insts) if i.finger is None), default=0.0)
     return ClosingModel(names, tuple(i.link for i in insts), role, finger, fingers, is_palm,
                         np.vstack(pts), np.concatenate(cs), np.concatenate(ce), np.vstack(cc), np.concatenate(cr),
-                        np.array(icl, dtype=np.int64), np.array([pr.centre for pr in probes]),
+                        np.array(icl, dtype=np.int64), np.concatenate(ss), np.concatenate(se), np.vstack(sc),
+                        np.concatenate(sr), np.array(isc, dtype=np.int64), np.array([pr.centre for pr in probes]),
                         np.array([pr.radius for pr in probes]), p0, p1, p2, speed1, speed2, dq, j_max, k_max,
                         has_prox, palm_z)
 
@@ -337,7 +364,8 @@ class ClosingResult:
 
 def _kernel_args(model, sdf):
     return (sdf.values, sdf.origin, float(sdf.spacing), model.pts, model.cl_start, model.cl_end, model.cl_centre,
-            model.cl_radius, model.inst_cl, model.inst_centre, model.inst_radius)
+            model.cl_radius, model.inst_cl, model.inst_centre, model.inst_radius, model.sc_start, model.sc_end,
+            model.sc_centre, model.sc_radius, model.inst_sc)
 
 
 def open_clearance(model: ClosingModel, sdf, poses: np.ndarray, stop_below_mm: float) -> np.ndarray:
@@ -402,43 +430,49 @@ def _sdf_tf(vals, org, h, m, p):
 
 
 @nb.njit(cache=True)
-def _inst_clearance(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, i, m, tol):
+def _inst_clearance(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc, i, m, tol):
     """Lower bound of the clearance of instance i at pose m; when it is <= tol, the SDF of a probe point that is
     within tol (the first one found), so "<= tol" means "in contact" exactly."""
     d0 = _sdf_tf(vals, org, h, m, ic[i]) - ir[i]
     if d0 > tol:
         return d0
     best = 1e30
-    for c in range(icl[i, 0], icl[i, 1]):
-        dc = _sdf_tf(vals, org, h, m, cc[c]) - cr[c]
-        if dc > tol:
-            if dc < best:
-                best = dc
+    for u in range(isc[i, 0], isc[i, 1]):
+        du = _sdf_tf(vals, org, h, m, sc[u]) - sr[u]
+        if du > tol:
+            if du < best:
+                best = du
             continue
-        for q in range(cs[c], ce[c]):
-            d = _sdf_tf(vals, org, h, m, pts[q])
-            if d <= tol:
-                return d  # in contact: callers only need to know that (and any value <= tol)
-            if d < best:
-                best = d
+        for c in range(ss[u], se[u]):
+            dc = _sdf_tf(vals, org, h, m, cc[c]) - cr[c]
+            if dc > tol:
+                if dc < best:
+                    best = dc
+                continue
+            for q in range(cs[c], ce[c]):
+                d = _sdf_tf(vals, org, h, m, pts[q])
+                if d <= tol:
+                    return d  # in contact: callers only need to know that (and any value <= tol)
+                if d < best:
+                    best = d
     return best
 
 
 @nb.njit(cache=True)
-def _open_clearance(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, p0, poses, stop, out):
+def _open_clearance(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc, p0, poses, stop, out):
     m = np.empty((3, 4))
     for s in range(poses.shape[0]):
         best = 1e30
         for i in range(p0.shape[0]):
             _compose(poses[s], p0[i], m)
-            d = _inst_clearance(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, i, m, stop)
+            d = _inst_clearance(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc, i, m, stop)
             if d < best:
                 best = d
         out[s] = best
 
 
 @nb.njit(cache=True)
-def _open_min(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, p0, pose, delta, stop, m, t, first):
+def _open_min(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc, p0, pose, delta, stop, m, t, first):
     """Open-gripper clearance (lower bound, exact below stop) with the pose retreated by delta along -z."""
     for r in range(3):
         for c in range(3):
@@ -449,7 +483,7 @@ def _open_min(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, p0, pose, delta, s
     for ii in range(n):
         i = (ii + first[0]) % n  # start with the instance that penetrated last time (move to front)
         _compose(t, p0[i], m)
-        d = _inst_clearance(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, i, m, stop)
+        d = _inst_clearance(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc, i, m, stop)
         if d < best:
             best = d
             if best < stop:
@@ -459,23 +493,26 @@ def _open_min(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, p0, pose, delta, s
 
 
 @nb.njit(cache=True)
-def _standoff(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, p0, poses, stop, max_mm, out):
+def _standoff(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc, p0, poses, stop, max_mm, out):
     m = np.empty((3, 4))
     t = np.empty((3, 4))
     first = np.zeros(1, dtype=np.int64)
     for s in range(poses.shape[0]):
         pose = poses[s]
-        if _open_min(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, p0, pose, 0.0, stop, m, t, first) >= stop:
+        if _open_min(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc,
+                     p0, pose, 0.0, stop, m, t, first) >= stop:
             out[s] = 0.0
             continue
-        if _open_min(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, p0, pose, max_mm, stop, m, t, first) < stop:
+        if _open_min(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc,
+                     p0, pose, max_mm, stop, m, t, first) < stop:
             out[s] = np.inf
             continue
         lo = 0.0
         hi = max_mm
         while hi - lo > 0.25:  # bisection to 0.25 mm
             mid = 0.5 * (lo + hi)
-            if _open_min(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, p0, pose, mid, stop, m, t, first) >= stop:
+            if _open_min(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc,
+                         p0, pose, mid, stop, m, t, first) >= stop:
                 hi = mid
             else:
                 lo = mid
@@ -483,7 +520,8 @@ def _standoff(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, p0, poses, stop, m
 
 
 @nb.njit(cache=True)
-def _probe_state(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, f, tab, speed, pose, tol,
+def _probe_state(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc,
+                 role, finger, f, tab, speed, pose, tol,
                  skip_proximal, m, flags, j, dq, last_d, last_j):
     """Clearance-based step (rad, 0 = contact) at grid state j; flags[role] set for touching roles.
 
@@ -503,7 +541,7 @@ def _probe_state(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, f
                         step = st
                 continue
         _compose(pose, tab[i], m)
-        d = _inst_clearance(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, i, m, tol)
+        d = _inst_clearance(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc, i, m, tol)
         last_d[i] = d
         last_j[i] = j
         if d <= tol:
@@ -517,7 +555,8 @@ def _probe_state(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, f
 
 
 @nb.njit(cache=True)
-def _march(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, f, table, speed, dq, jmax, pose, tol,
+def _march(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc,
+           role, finger, f, table, speed, dq, jmax, pose, tol,
            skip_proximal, m, flags, counter, min_adv, last_d, last_j, hit_flags):
     """First contact index along a pose table (n_inst, jmax+1.., 3, 4); returns (index, hit).
 
@@ -526,7 +565,8 @@ def _march(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, f, tabl
     prev = -1
     while True:
         counter[0] += 1
-        st = _probe_state(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, f, table[:, j], speed,
+        st = _probe_state(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc,
+                          role, finger, f, table[:, j], speed,
                           pose, tol, skip_proximal, m, flags, j, dq, last_d, last_j)
         if st == 0.0:
             hit_flags[:] = flags
@@ -545,7 +585,8 @@ def _march(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, f, tabl
         while hi - lo > 1:
             mid = (lo + hi) // 2
             counter[0] += 1
-            st = _probe_state(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, f, table[:, mid],
+            st = _probe_state(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc,
+                              role, finger, f, table[:, mid],
                               speed, pose, tol, skip_proximal, m, flags, mid, dq, last_d, last_j)
             if st == 0.0:
                 hi = mid
@@ -558,7 +599,8 @@ def _march(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, f, tabl
 
 
 @nb.njit(cache=True)
-def _close_all(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, p1, p2, speed1, speed2, dq, j_max,
+def _close_all(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc,
+               role, finger, p1, p2, speed1, speed2, dq, j_max,
                k_max, poses, tol, mode, js, jd, counter, min_adv):
     m = np.empty((3, 4))
     flags = np.zeros(4, dtype=np.bool_)
@@ -570,7 +612,8 @@ def _close_all(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, p1,
         pose = poses[s]
         for f in range(nf):
             last_j[:] = -1
-            j, hit = _march(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, f, p1, speed1, dq,
+            j, hit = _march(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc,
+                            role, finger, f, p1, speed1, dq,
                             j_max[f], pose, tol, False, m, flags, counter, min_adv, last_d, last_j, hit_flags)
             js[s, f] = j
             jd[s, f] = j
@@ -593,6 +636,7 @@ def _close_all(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, p1,
                 if last_j[i] >= 0:
                     last_d[i] -= speed1[i] * abs(j - last_j[i]) * dq
                     last_j[i] = 0
-            k, hit2 = _march(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, role, finger, f, p2[:, j], speed2, dq,
+            k, hit2 = _march(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc,
+                             role, finger, f, p2[:, j], speed2, dq,
                              kmax, pose, tol, True, m, flags, counter, min_adv, last_d, last_j, hit_flags)
             jd[s, f] = j + k  # a distal or drive contact (or the curl limit) stops it; it stays encompassing
