@@ -243,6 +243,8 @@ class InterferenceEngine:
         sph = np.linalg.norm(ctr[ia] - ctr[ib], axis=-1) - rad[ia, None] - rad[ib, None] <= margin[:, :, 0]
         if proven_clear is not None:
             sph &= ~np.asarray(proven_clear, dtype=bool)[:, None]
+        if covered is not None:  # a pair covered at every state needs no broad phase either
+            sph &= ~np.all(np.asarray(covered, dtype=bool), axis=1)[:, None]
         active = np.flatnonzero(np.any(sph, axis=1))
         near = np.zeros(sph.shape, dtype=bool)
         contain = np.zeros(sph.shape, dtype=bool)
@@ -282,36 +284,45 @@ class InterferenceEngine:
             contain[active[pi[ok]], ki[ok]] = (in_ab | in_ba)[ok]
         req, n_fcl, n_man = fcl.CollisionRequest(), 0, 0
         self._at = [None] * len(self._objs)  # placements are per sweep (ids of dead arrays can be reused)
-        for p in range(P):
-            ks = np.flatnonzero(near[p])
-            if ks.size == 0:
+        # pose-major order: every instance is placed once per pose (not once per pair and pose); each pair still
+        # sees its poses in increasing order, so the Lipschitz skip and every result are those of a pair loop
+        near_p, near_k = np.nonzero(near)
+        order = np.lexsort((near_p, near_k))
+        free_until = np.full(P, -np.inf)  # Lipschitz skip: distance d at cum c => free while cum < c + d - margin
+        hit_lists: list[list[int]] = [[] for _ in range(P)]
+        clear_of = [pr.clearance for pr in pairs]
+        objs, at, Tr = self._objs, self._at, fcl.Transform
+        ia_l, ib_l, cum_l = ia.tolist(), ib.tolist(), cum.tolist()
+        for p, k in zip(near_p[order].tolist(), near_k[order].tolist(), strict=True):
+            c_pk = cum_l[p][k]
+            if c_pk < free_until[p]:
                 continue
-            i, j = int(ia[p]), int(ib[p])
-            hits = []
-            clear = pairs[p].clearance
-            free_until = -np.inf  # Lipschitz skip: distance d at cum c => free while cum < c + d - margin
-            for k in ks:
-                if cum[p, k] < free_until:
+            i, j = ia_l[p], ib_l[p]
+            for r in (i, j):
+                if at[r] != k:
+                    objs[r].setTransform(Tr(poses[r, k, :3, :3], poses[r, k, :3, 3]))
+                    at[r] = k
+            n_fcl += 1
+            if clear_of[p]:
+                # one distance query answers both: 0 means touching or overlapping (manifold3d decides)
+                d, pt = self._distance_placed(i, j)
+                if d <= 0.0 or contain[p, k]:
+                    hit_lists[p].append(k)
+                    if worst[p] < 0:  # where they touch, until a volume says where they overlap
+                        where[p], worst[p] = pt, k
                     continue
-                self._place(i, k, poses)
-                self._place(j, k, poses)
-                n_fcl += 1
-                if clear:
-                    # one distance query answers both: 0 means touching or overlapping (manifold3d decides)
-                    d, pt = self._distance_placed(i, j)
-                    if d <= 0.0 or contain[p, k]:
-                        hits.append(k)
-                        if worst[p] < 0:  # where they touch, until a volume says where they overlap
-                            where[p], worst[p] = pt, k
-                        continue
-                    if d < min_clear[p]:
-                        min_clear[p] = d
-                        if max_vol[p] == 0.0:
-                            where[p], worst[p] = pt, k
-                    if np.isfinite(cum[p, k]):
-                        free_until = cum[p, k] + d - clearance_mm
-                elif fcl.collide(self._objs[i], self._objs[j], req, fcl.CollisionResult()) > 0 or contain[p, k]:
-                    hits.append(k)
+                if d < min_clear[p]:
+                    min_clear[p] = d
+                    if max_vol[p] == 0.0:
+                        where[p], worst[p] = pt, k
+                if np.isfinite(c_pk):
+                    free_until[p] = c_pk + d - clearance_mm
+            elif fcl.collide(objs[i], objs[j], req, fcl.CollisionResult()) > 0 or contain[p, k]:
+                hit_lists[p].append(k)
+        self._at = [None] * len(self._objs)  # placements above are keyed by pose index of THIS sweep only
+        for p in range(P):
+            hits = hit_lists[p]
+            i, j = int(ia[p]), int(ib[p])
             if not hits:
                 continue
             # a frame-invariant choice: evenly spread over the colliding poses, first and last included
