@@ -443,6 +443,28 @@ def _pin_proofs(pairs, names, poses, frames) -> np.ndarray:
     return out
 
 
+def _spin_proofs(pairs, names, poses, meshes, instances, touching, volume_tol_mm3) -> np.ndarray:
+    """(P,) bool: touching-by-design pairs (meshing gears) whose two parts only spin about fixed parallel axes
+    and whose bounding cylinders overlap by at most ``volume_tol_mm3`` (feasibility/spin.py): no pose can show
+    an interference, so their narrow phase is not needed."""
+    from gripcad.feasibility import spin
+
+    out = np.zeros(len(pairs), dtype=bool)
+    axes: dict[int, object] = {}
+
+    def axis(r):
+        if r not in axes:
+            axes[r] = spin.spin_axis(meshes[instances[r].part].vertices, poses[r])
+        return axes[r]
+
+    for k, p in enumerate(pairs):
+        if p.clearance or frozenset((names[p.a], names[p.b])) not in touching:
+            continue
+        a, b = axis(p.a), axis(p.b)
+        out[k] = a is not None and b is not None and spin.overlap_bound_mm3(a, b) <= volume_tol_mm3
+    return out
+
+
 def _covered_by_parallel(kin, names, par, enc, pairs, world) -> np.ndarray:
     """(P, m_enc) bool: encompassing states at which both instances of a pair sit exactly where they sit in
     the parallel state of the same driver angle, inside the parallel sweep's range. The pair's relative
@@ -490,12 +512,14 @@ def _motion_checks(cfg, kin, meshes, keys, q_closed, world, ev, lap, frames=None
     frames = frames or {}
     res_p = eng.sweep(par.poses, pairs_p, clearance_mm=cfg.min_part_clearance_mm,
                       volume_tol_mm3=cfg.interference_tol_mm3, motion_tol_mm=cfg.motion_tol_mm,
-                      proven_clear=_pin_proofs(pairs_p, names, par.poses, frames))
+                      proven_clear=_pin_proofs(pairs_p, names, par.poses, frames)
+                      | _spin_proofs(pairs_p, names, par.poses, meshes, instances, touching, cfg.interference_tol_mm3))
     lap("interference_parallel")
     pairs_e, _ = _pairs(instances, kin.joints, cfg.pad_part, cross_finger=False, rigid=rigid, touching=touching)
     res_e = eng.sweep(enc.poses, pairs_e, clearance_mm=cfg.min_part_clearance_mm,
                       volume_tol_mm3=cfg.interference_tol_mm3, motion_tol_mm=cfg.motion_tol_mm,
-                      proven_clear=_pin_proofs(pairs_e, names, enc.poses, frames),
+                      proven_clear=_pin_proofs(pairs_e, names, enc.poses, frames)
+                      | _spin_proofs(pairs_e, names, enc.poses, meshes, instances, touching, cfg.interference_tol_mm3),
                       covered=_covered_by_parallel(kin, names, par, enc, pairs_e, world))
     lap("interference_encompassing")
 
