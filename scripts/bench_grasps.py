@@ -214,11 +214,12 @@ def main(argv=None) -> int:
         ref_qs = np.degrees(np.array([[st[1] for st in s] for s in ref_states]))
         top = math.degrees(ref.q1[-1])  # the reference's 1-deg grid ends below q_max: compare there
         ours_qd, ours_qs = np.minimum(ours_qd, top), np.minimum(ours_qs, top)
+        # Both closers report the first state in contact on their own grid (ours 0.25 deg, the reference 1 deg,
+        # which overshoots the true contact by [0, 1) deg), so with exact detection |ours - ref| < 1 deg.
+        # A grasp agrees when q_spring and q_driver of both fingers are within 1 deg of the reference's.
         ok_angle = np.all((np.abs(ours_qd - ref_qd) <= 1.0) & (np.abs(ours_qs - ref_qs) <= 1.0), axis=1)
-        # the reference stops at the first 1-degree step in collision, so its angle overshoots the true contact
-        # by [0, 1) deg: ours is consistent with it when ref - 1 deg - 0.5 deg <= ours <= ref + 0.5 deg
-        lo_ok = lambda o, r: (o >= r - 1.5) & (o <= r + 0.5)  # noqa: E731
-        ok_res = np.all(lo_ok(ours_qd, ref_qd) & lo_ok(ours_qs, ref_qs), axis=1)
+        ours_m = np.array([[closing.FINGER_MODES[m] for m in row] for row in res.finger_mode[:n_ref]])
+        ok_mode = np.all(ours_m == np.array([[st[0] for st in s] for s in ref_states]), axis=1)
         ours_valid = closed.mode[:n_ref] < 2
         ref_valid = np.array([all(st[0] in ("pinch", "encompassing") for st in s) for s in ref_states])
         # Q of the reference: its own contacts, same metric, same top-k rule (over the same n_ref samples)
@@ -237,29 +238,29 @@ def main(argv=None) -> int:
         q_ref = float(np.mean(np.sort(ref_scores)[:k]))
         rel = abs(q_ours - q_ref) / q_ref if math.isfinite(q_ref) else math.nan
         agree_q.append(float(ok_angle.mean()))
-        agree_r.append(float(ok_res.mean()))
+        agree_r.append(float(ok_mode.mean()))
         agree_v.append(float(np.mean(ours_valid == ref_valid)))
         q_rel.append(rel)
         rates.append(rate)
         rates_m.append(rate_m)
         rates_ref.append(rate_ref)
         print(f"{name}: {len(poses)} grasps; SDF build {t_sdf:.2f} s (once per object); closing+contacts "
-              f"{rate:,.0f} grasps/s, with gravity metric {rate_m:,.0f} grasps/s ({n_lp} LPs after pruning); "
+              f"{rate:,.0f} grasps/s, with gravity metric {rate_m:,.0f} grasps/s ({n_lp} LPs, numba simplex); "
               f"sampling+closing+contacts end to end {len(poses) / t_select:,.0f} grasps/s")
         print(f"{name}: reference (1 deg, fcl per link per step) {rate_ref:,.1f} grasps/s -> ours/ref "
               f"{rate / rate_ref:,.1f}x")
-        print(f"{name}: agreement on {n_ref} grasps: angles within 1 deg {100 * ok_angle.mean():.1f} % (consistent "
-              "with "
-              f"the reference's 1-deg resolution: {100 * ok_res.mean():.1f} %), valid verdict "
+        print(f"{name}: agreement on {n_ref} grasps: angles within 1 deg {100 * ok_angle.mean():.1f} % (finger "
+              f"modes {100 * ok_mode.mean():.1f} %), valid verdict "
               f"{100 * np.mean(ours_valid == ref_valid):.1f} %, top-{k} Q ours {q_ours:.3f} N vs ref {q_ref:.3f} N "
               f"({100 * rel:.1f} %)")
         head[name] = {"grasps_per_s": round(rate), "grasps_per_s_with_metric": round(rate_m),
                       "reference_grasps_per_s": round(rate_ref, 2), "ratio_vs_reference": round(rate / rate_ref, 1),
                       "angles_within_1deg": round(float(ok_angle.mean()), 4),
-                      "angles_within_ref_resolution": round(float(ok_res.mean()), 4),
+                      "modes_equal": round(float(ok_mode.mean()), 4),
                       "verdict_agreement": round(float(np.mean(ours_valid == ref_valid)), 4),
                       "q_ours": round(q_ours, 4), "q_ref": round(q_ref, 4), "q_rel_diff": round(rel, 4),
                       "sdf_build_s": round(t_sdf, 2)}
+    rss_eval_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # before the 4x-subdivided SDF
     # scaling with the number of grasps (E1)
     obj = load_object("E1", egad_dir=args.egad_dir)
     grid = sdf.object_sdf(obj, disk_cache=False)
@@ -289,12 +290,14 @@ def main(argv=None) -> int:
     head["triangle_scaling"] = {"faces": [len(obj.mesh.faces), len(fine.faces)], "ours_ratio": round(t_f / t_c, 2),
                                 "reference_ratio": round(tr_f / tr_c, 2)}
     rss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-    print(f"peak RSS {rss_mb:.0f} MiB")
+    print(f"peak RSS {rss_eval_mb:.0f} MiB for the evaluation of E1 + F1 (+ reference closers); {rss_mb:.0f} MiB "
+          "after building the SDF of the 4x-subdivided E1 (52k triangles) for the scaling figure")
     head.update({"grasps_per_s": round(min(rates)), "grasps_per_s_with_metric": round(min(rates_m)),
                  "ratio_vs_reference": round(min(r / q for r, q in zip(rates, rates_ref, strict=True)), 1),
                  "angles_within_1deg": round(min(agree_q), 4),
-                 "angles_within_ref_resolution": round(min(agree_r), 4), "verdict_agreement": round(min(agree_v), 4),
-                 "q_rel_diff_max": round(max(q_rel), 4), "peak_rss_mib": round(rss_mb)})
+                 "modes_equal": round(min(agree_r), 4), "verdict_agreement": round(min(agree_v), 4),
+                 "q_rel_diff_max": round(max(q_rel), 4), "peak_rss_mib": round(rss_mb),
+                 "peak_rss_eval_mib": round(rss_eval_mb)})
     sys.stdout.write(json.dumps(head) + "\n")
     return 0
 

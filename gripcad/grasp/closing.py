@@ -29,11 +29,12 @@ Semantics (decided by the lead):
   a link's edge that crosses an object ridge (fcl sees the triangles intersect while every face sample is
   still outside; the edge samples fix it), and the trilinear SDF overestimating clearance by ~0.1 mm at sharp
   object features (left: < 1/4 of a 0.25-deg step at the fingertip). Points are grouped in
-  clusters (<= 5 mm voxels) with bounding spheres, and each instance has one bounding sphere, so a step far
-  from the object costs one SDF lookup per instance.
+  clusters (<= 5 mm voxels) and super-clusters (15 mm) with bounding spheres, and each instance has one
+  bounding sphere, so a step far from the object costs one SDF lookup per instance. The kernels use fast-math
+  without the no-NaN/no-inf flags (deterministic: seeded runs stay identical).
 * Angles live on a grid of ``q_step_rad`` (0.25 deg default). Steps are sized by distance: with ``d`` a lower
   bound of the clearance of the finger and ``L`` the largest speed (mm/rad) of any vertex of its moving parts,
-  the next step is ``floor((d - tol) / (L dq))`` grid steps (>= ``min_step_grid``, 1 deg); after a step that
+  the next step is ``floor((d - tol) / (L dq))`` grid steps (>= ``min_step_grid``, 2 deg); after a step that
   lands in contact, a bisection over the grid finds the first contact index. The answer is exact to one grid
   step (0.25 deg), up to the probe spacing.
 """
@@ -388,12 +389,12 @@ def standoff(model: ClosingModel, sdf, poses: np.ndarray, allowed_mm: float, max
     return out
 
 
-def close(model: ClosingModel, sdf, poses: np.ndarray, tol_mm: float, min_step_grid: int = 4) -> ClosingResult:
+def close(model: ClosingModel, sdf, poses: np.ndarray, tol_mm: float, min_step_grid: int = 8) -> ClosingResult:
     """Close every finger of every sample. poses : (n, 4, 4) gripper -> object frame (mm).
 
-    ``min_step_grid``: smallest march step in grid steps (4 x 0.25 deg = 1 deg, the paper's step); a step that
+    ``min_step_grid``: smallest march step in grid steps (8 x 0.25 deg = 2 deg; GraspConfig); a step that
     lands in contact (or penetration) is refined by bisection to the grid, so the answer keeps the grid's
-    resolution. A feature thinner than one step's motion (< ~2 mm at the fingertip) could be stepped over."""
+    resolution. A feature thinner than one step's motion (< ~2.3 mm at the fingertip) could be stepped over."""
     n = len(poses)
     nf = len(model.fingers)
     mode = np.zeros((n, nf), dtype=np.int64)
@@ -408,6 +409,8 @@ def close(model: ClosingModel, sdf, poses: np.ndarray, tol_mm: float, min_step_g
 
 # ---------------------------------------------------------------------------------------------- numba kernels
 from gripcad.grasp.sdf import sdf_at  # noqa: E402  (numba needs the jitted function object)
+
+_FM = {"contract", "arcp", "nsz", "reassoc"}  # fast-math without no-NaN/no-inf assumptions (inf sentinels)
 
 
 @nb.njit(cache=True, inline="always")
@@ -429,7 +432,7 @@ def _sdf_tf(vals, org, h, m, p):
     return sdf_at(vals, org, h, x, y, z)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, fastmath=_FM)
 def _inst_clearance(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc, i, m, tol):
     """Lower bound of the clearance of instance i at pose m; when it is <= tol, the SDF of a probe point that is
     within tol (the first one found), so "<= tol" means "in contact" exactly."""
@@ -519,7 +522,7 @@ def _standoff(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, is
         out[s] = hi
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, fastmath=_FM)
 def _probe_state(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc,
                  role, finger, f, tab, speed, pose, tol,
                  skip_proximal, m, flags, j, dq, last_d, last_j):
@@ -554,7 +557,7 @@ def _probe_state(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr,
     return step
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, fastmath=_FM)
 def _march(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc,
            role, finger, f, table, speed, dq, jmax, pose, tol,
            skip_proximal, m, flags, counter, min_adv, last_d, last_j, hit_flags):
@@ -598,7 +601,7 @@ def _march(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc,
     return j, True
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, fastmath=_FM)
 def _close_all(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc,
                role, finger, p1, p2, speed1, speed2, dq, j_max,
                k_max, poses, tol, mode, js, jd, counter, min_adv):

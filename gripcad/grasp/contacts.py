@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from gripcad.grasp.closing import _compose, _sdf_tf
+from gripcad.grasp.closing import _FM, _compose, _sdf_tf
 
 
 @dataclass(frozen=True, eq=False)
@@ -44,7 +44,8 @@ def collect(model, sdf, poses: np.ndarray, result, *, tol_mm: float, max_per_lin
     n = len(poses)
     use = (model.finger >= 0) | bool(include_palm)
     args = (sdf.values, sdf.origin, float(sdf.spacing), model.pts, model.cl_start, model.cl_end, model.cl_centre,
-            model.cl_radius, model.inst_cl, model.inst_centre, model.inst_radius)
+            model.cl_radius, model.inst_cl, model.inst_centre, model.inst_radius, model.sc_start, model.sc_end,
+            model.sc_centre, model.sc_radius, model.inst_sc)
     tf = np.ascontiguousarray(poses[:, :3, :])
     counts = np.zeros(n, dtype=np.int64)
     buf_cap = max(1024, n * 8 * max_per_link)
@@ -64,9 +65,9 @@ def collect(model, sdf, poses: np.ndarray, result, *, tol_mm: float, max_per_lin
     return Contacts(surf, -grad, ins, dep, offsets)
 
 
-@nb.njit(cache=True)
-def _collect(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, finger, use, p0, p2, js, jd, poses, tol, kmax,
-             out_p, out_d, out_i, counts):
+@nb.njit(cache=True, fastmath=_FM)
+def _collect(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc, finger, use, p0, p2, js, jd, poses,
+             tol, kmax, out_p, out_d, out_i, counts):
     m = np.empty((3, 4))
     total = 0
     cap = out_p.shape[0]
@@ -88,21 +89,24 @@ def _collect(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, finger, use, p0, p2
             if _sdf_tf(vals, org, h, m, ic[i]) - ir[i] > tol:
                 continue
             nc = 0
-            for c in range(icl[i, 0], icl[i, 1]):
-                if _sdf_tf(vals, org, h, m, cc[c]) - cr[c] > tol:
+            for u in range(isc[i, 0], isc[i, 1]):
+                if _sdf_tf(vals, org, h, m, sc[u]) - sr[u] > tol:
                     continue
-                for q in range(cs[c], ce[c]):
-                    p = pts[q]
-                    x = m[0, 0] * p[0] + m[0, 1] * p[1] + m[0, 2] * p[2] + m[0, 3]
-                    y = m[1, 0] * p[0] + m[1, 1] * p[1] + m[1, 2] * p[2] + m[1, 3]
-                    z = m[2, 0] * p[0] + m[2, 1] * p[1] + m[2, 2] * p[2] + m[2, 3]
-                    d = _sdf_tf(vals, org, h, m, p)
-                    if d <= tol:
-                        cand[nc, 0] = x
-                        cand[nc, 1] = y
-                        cand[nc, 2] = z
-                        cand_d[nc] = d
-                        nc += 1
+                for c in range(ss[u], se[u]):
+                    if _sdf_tf(vals, org, h, m, cc[c]) - cr[c] > tol:
+                        continue
+                    for q in range(cs[c], ce[c]):
+                        p = pts[q]
+                        x = m[0, 0] * p[0] + m[0, 1] * p[1] + m[0, 2] * p[2] + m[0, 3]
+                        y = m[1, 0] * p[0] + m[1, 1] * p[1] + m[1, 2] * p[2] + m[1, 3]
+                        z = m[2, 0] * p[0] + m[2, 1] * p[1] + m[2, 2] * p[2] + m[2, 3]
+                        d = _sdf_tf(vals, org, h, m, p)
+                        if d <= tol:
+                            cand[nc, 0] = x
+                            cand[nc, 1] = y
+                            cand[nc, 2] = z
+                            cand_d[nc] = d
+                            nc += 1
             if nc == 0:
                 continue
             # farthest-point sampling, starting from the deepest point
