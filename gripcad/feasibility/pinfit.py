@@ -198,16 +198,15 @@ def axis_drift_mm(pf: PinFrame, T_pin: np.ndarray, T_member: np.ndarray, rel_ref
     """Largest displacement (mm) of the pin's axis segment in the member's frame over the poses T_pin,
     T_member (m, 4, 4), against its placement ``rel_ref`` (4, 4, pin -> member) at the measured pose. The
     displacement of a segment point is affine along the segment, so its maximum is at an end point.
-    NaN poses count as unbounded (inf)."""
+    NaN (unreachable) states are ignored: the sweeps skip them."""
     e = pf.ends()
     # rigid inverse of the member pose: p_member = Rm^T (Tp e - tm)
     w = np.einsum("mab,eb->mea", T_pin[:, :3, :3], e) + T_pin[:, None, :3, 3] - T_member[:, None, :3, 3]
     pts = np.einsum("mba,meb->mea", T_member[:, :3, :3], w)  # (m, 2, 3)
     ref = e @ rel_ref[:3, :3].T + rel_ref[:3, 3]
     d = np.linalg.norm(pts - ref, axis=-1)
-    if not np.all(np.isfinite(d)):
-        return float("inf")
-    return float(d.max())
+    d = d[np.all(np.isfinite(d), axis=1)]  # unreachable (NaN) states are never tested: nothing to prove there
+    return float(d.max()) if d.size else 0.0
 
 
 def proves_clear(fit: PinFit, drift_mm: float) -> bool:

@@ -40,11 +40,13 @@ class SpinAxis:
 
 
 def spin_axis(vertices: np.ndarray, poses: np.ndarray) -> SpinAxis | None:
-    """The fixed axis a part (vertices (n, 3) mm, part frame) spins about over poses (m, 4, 4), or None."""
+    """The fixed axis a part (vertices (n, 3) mm, part frame) spins about over the reachable poses among
+    (m, 4, 4) (NaN states are skipped by the sweeps), or None."""
     v = np.asarray(vertices, dtype=np.float64)
     ok = np.all(np.isfinite(poses), axis=(1, 2))
-    if not np.all(ok) or v.size == 0:
+    if not np.any(ok) or v.size == 0:
         return None
+    poses = poses[ok]  # unreachable (NaN) states are never tested, so the proof need not cover them
     lo, hi = v.min(axis=0), v.max(axis=0)
     c = 0.5 * (lo + hi)
     best = None

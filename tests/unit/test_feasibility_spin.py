@@ -69,3 +69,20 @@ def test_axes_not_parallel_give_no_bound():
     a = spin.spin_axis(d.vertices, _spinning(5, [0.0, 0.0, 0.0], 1.0))
     b = spin.SpinAxis(np.zeros(3), np.array([1.0, 0.0, 0.0]), 5.0, -3.0, 3.0)
     assert spin.overlap_bound_mm3(a, b) == math.inf
+
+
+def test_unreachable_states_are_ignored_by_the_proofs():
+    from gripcad.feasibility import pinfit
+
+    d = _disc(10.0)
+    T = _spinning(9, [5.0, 1.0, 2.0], 2.0)
+    T[3] = np.nan
+    assert spin.spin_axis(d.vertices, T) is not None
+    assert spin.spin_axis(d.vertices, np.full((4, 4, 4), np.nan)) is None
+    pin = trimesh.creation.cylinder(radius=1.6, height=10.0, sections=24)  # axis along z
+    a = np.linspace(0.0, 2.0, 9)
+    Tp = np.tile(np.eye(4), (9, 1, 1))
+    Tp[:, 0, 0], Tp[:, 0, 1], Tp[:, 1, 0], Tp[:, 1, 1] = np.cos(a), -np.sin(a), np.sin(a), np.cos(a)
+    Tp[3] = np.nan
+    pf = pinfit.pin_frame(pin.vertices)
+    assert pinfit.axis_drift_mm(pf, Tp, np.tile(np.eye(4), (9, 1, 1)), np.eye(4)) < 1e-9
