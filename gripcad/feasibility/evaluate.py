@@ -334,8 +334,9 @@ def _pin_fits(kin, meshes, fidelity: str):
 
 
 def _pin_check(cfg, kin, fits) -> Check:
-    """``pin_clearance``: the tightest pin by mesh gap + chord allowance against the print clearance; joints
-    without a pin mesh (or templates without pins) fall back to their declared Joint.clearance_mm."""
+    """``pin_clearance``: the tightest pin by mesh gap + chord allowance against the print clearance (value =
+    mesh gap, limit = print_clearance_mm - chord allowance); joints without a pin mesh (or templates without
+    pins) fall back to their declared Joint.clearance_mm against print_clearance_mm."""
     from gripcad.feasibility import penalty as pen_
 
     spec = next(c for c in CHECKS if c[0] == "pin_clearance")
@@ -345,9 +346,8 @@ def _pin_check(cfg, kin, fits) -> Check:
     for f in fits:
         lim = cfg.print_clearance_mm - f.chord_mm
         cands.append((f.gap_mm - lim, f.gap_mm, lim,
-                      f"tightest pin {f.pin} in {f.member}: mesh gap {f.gap_mm:.3f} mm + chord allowance "
-                      f"{f.chord_mm:.3f} mm vs print clearance {cfg.print_clearance_mm:g} mm (declared "
-                      f"{f.declared_mm:.3f} mm); {len(fits)} pin fits measured on the mesh"))
+                      f"{f.pin} in {f.member}: mesh gap {f.gap_mm:.3f}, chord allowance {f.chord_mm:.3f}, "
+                      f"declared {f.declared_mm:.3f} mm ({len(fits)} fits)"))
     for j in unmeasured:
         a, b, p = joint_members(j)
         c = float(j.clearance_mm)
