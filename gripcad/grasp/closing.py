@@ -461,7 +461,7 @@ def _inst_clearance(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, 
     return best
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, fastmath=_FM)
 def _open_clearance(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc, p0, poses, stop, out):
     m = np.empty((3, 4))
     for s in range(poses.shape[0]):
@@ -474,7 +474,7 @@ def _open_clearance(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, 
         out[s] = best
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, fastmath=_FM)
 def _open_min(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc, p0, pose, delta, stop, m, t, first):
     """Open-gripper clearance (lower bound, exact below stop) with the pose retreated by delta along -z."""
     for r in range(3):
@@ -495,7 +495,7 @@ def _open_min(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, is
     return best
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, fastmath=_FM)
 def _standoff(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc, p0, poses, stop, max_mm, out):
     m = np.empty((3, 4))
     t = np.empty((3, 4))
