@@ -80,9 +80,14 @@ class PartMesh:
 def _stl_triangles(shape, tol_mm: float, ang_rad: float) -> np.ndarray:
     """Mesh ``shape`` and return its triangles (t, 3, 3) float64 mm via OCCT's binary STL writer."""
     from OCP.BRepMesh import BRepMesh_IncrementalMesh
+    from OCP.BRepTools import BRepTools
     from OCP.StlAPI import StlAPI_Writer
 
     wrapped = getattr(shape, "wrapped", shape)
+    # OCCT keeps a triangulation inside the shape and BRepMesh reuses one that is already finer than asked
+    # for: drop it first, so that a mesh is a function of (solid, tol, ang) alone and never of what this
+    # process meshed before (a solid cached by a template may have been meshed at print fidelity earlier).
+    BRepTools.Clean_s(wrapped)
     BRepMesh_IncrementalMesh(wrapped, tol_mm, False, ang_rad, False)  # serial: the cores belong to the workers
     writer = StlAPI_Writer()
     writer.ASCIIMode = False
@@ -138,8 +143,6 @@ def tessellate_accurate(shape, *, tol_mm: float, ang_rad: float, name: str = "",
                         rel_tol: float = VOLUME_REL_TOL, max_refine: int = 5) -> tuple[PartMesh, float]:
     """Tessellate, then refine the linear deflection until the mesh volume is within ``rel_tol`` of the
     B-rep volume (small pins and holes need a finer chord than big plates). Returns (mesh, deflection used)."""
-    from OCP.BRepTools import BRepTools
-
     target = brep_volume_mm3(shape)
     tol = tol_mm
     mesh = tessellate(shape, tol_mm=tol, ang_rad=ang_rad, name=name)
@@ -148,7 +151,6 @@ def tessellate_accurate(shape, *, tol_mm: float, ang_rad: float, name: str = "",
             break
         err = abs(mesh.volume_mm3 / target - 1.0)
         tol *= max(0.05, 0.5 * rel_tol / err)  # chord error ~ deflection: aim at half the tolerance
-        BRepTools.Clean_s(getattr(shape, "wrapped", shape))
         mesh = tessellate(shape, tol_mm=tol, ang_rad=ang_rad, name=name)
     return mesh, tol
 
