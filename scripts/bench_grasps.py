@@ -173,7 +173,7 @@ def main(argv=None) -> int:
     from gripcad.templates import load_template
 
     n = 100 if args.quick else 500
-    n_ref = 40 if args.quick else 150
+    n_ref = 40 if args.quick else n  # the full run compares every grasp
     repeats = 3
     tpl = load_template("robotiq_like")
     params = tpl.PRESETS["baseline"]
