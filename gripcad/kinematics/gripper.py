@@ -2,11 +2,33 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import Any
+
 import numpy as np
 
+from gripcad.errors import FailureReason
+from gripcad.kinematics import Instance, Joint
 
-class GripperKinematicsMixin:
-    """``assembly_poses`` from the template's ``finger_poses`` and ``static_poses`` (both fingers + fixed parts)."""
+
+@dataclass(frozen=True)
+class GripperKinematics:
+    """The fields every template's ``Kinematics`` carries (docs/ARCHITECTURE.md, "Templates"), and
+    ``assembly_poses`` from the template's ``finger_poses`` and ``static_poses`` (both fingers + fixed parts).
+
+    A template subclasses it as a frozen dataclass, adds its own geometry fields, and implements
+    ``finger_poses``, ``static_poses``, ``jaw_gap_mm``, ``pad_height_mm`` and the drive maps."""
+
+    ok: bool
+    reason: FailureReason
+    message: str
+    params: Any  # the template's Params
+    fingers: tuple[str, ...]
+    instances: tuple[Instance, ...]
+    link_roles: dict[str, str]
+    q_limits_rad: tuple[float, float]
+    curl_limit_rad: float
+    joints: tuple[Joint, ...]
 
     def assembly_poses(self, q_driver_rad, q_spring_rad=None) -> dict[str, np.ndarray]:
         """Poses (m, 4, 4) of every instance; ``q_spring_rad`` None means parallel mode (q_spring = q_driver)."""
@@ -19,3 +41,7 @@ class GripperKinematicsMixin:
         for k, v in self.static_poses().items():
             out[k] = np.broadcast_to(v, (m, 4, 4)).copy()
         return out
+
+
+#: Old name, kept for templates outside this repository written against it.
+GripperKinematicsMixin = GripperKinematics

@@ -20,7 +20,7 @@ import numpy as np
 from gripcad.cad import BuildResult, PartSpec
 from gripcad.errors import FailureReason
 from gripcad.kinematics import Instance, Joint, pose_xz, rot_z_pi
-from gripcad.kinematics.gripper import GripperKinematicsMixin
+from gripcad.kinematics.gripper import GripperKinematics
 from gripcad.params import check_bounds, param, schema
 
 NAME = "baxter_parallel"
@@ -98,19 +98,12 @@ def _part(p: Params, base: str, side: str) -> str:
 
 
 @dataclass(frozen=True)
-class Kinematics(GripperKinematicsMixin):
+class Kinematics(GripperKinematics):
     """Parallel-jaw kinematics (protocol: docs/ARCHITECTURE.md). Fingers translate; q_spring is ignored."""
 
-    ok: bool
-    reason: FailureReason
-    message: str
+    # ok, reason, message, params, fingers, instances, link_roles, q_limits_rad, curl_limit_rad, joints:
+    # the protocol fields, from GripperKinematics
     params: Params
-    fingers: tuple[str, ...]
-    instances: tuple[Instance, ...]
-    link_roles: dict[str, str]
-    q_limits_rad: tuple[float, float]
-    curl_limit_rad: float
-    joints: tuple[Joint, ...]
 
     def _face_x(self, q) -> np.ndarray:
         """Right finger bar's inner face x [mm] at drive coordinate q (m,)."""

@@ -36,7 +36,7 @@ from gripcad.cad.purchased import (
 )
 from gripcad.errors import FailureReason
 from gripcad.kinematics import FiveBar, Instance, Joint, pose_xz, rot_z_pi, rotate2, translation
-from gripcad.kinematics.gripper import GripperKinematicsMixin
+from gripcad.kinematics.gripper import GripperKinematics
 from gripcad.params import check_bounds, param
 
 NAME = "robotiq_like"
@@ -251,19 +251,12 @@ FINGER_PARTS = ("driver", "coupler", "spring_link", "follower", "pad")
 # ------------------------------------------------------------------------------------------------------------
 
 @dataclass(frozen=True)
-class Kinematics(GripperKinematicsMixin):
+class Kinematics(GripperKinematics):
     """The robotiq_like mechanism's kinematics (protocol: docs/ARCHITECTURE.md). All mm / rad."""
 
-    ok: bool
-    reason: FailureReason
-    message: str
+    # ok, reason, message, params, fingers, instances, link_roles, q_limits_rad, curl_limit_rad, joints:
+    # the protocol fields, from GripperKinematics
     params: Params
-    fingers: tuple[str, ...]
-    instances: tuple[Instance, ...]
-    link_roles: dict[str, str]
-    q_limits_rad: tuple[float, float]
-    curl_limit_rad: float
-    joints: tuple[Joint, ...]
     geometry: dict[str, FingerGeometry]
     layout: Layout
     servo_xz_mm: tuple[float, float]
