@@ -265,3 +265,24 @@ def test_design_without_finger_meshes_scores_cannot_hold(sphere):
     kin = FakeKinematics(adaptive=True)
     s = quality.evaluate_design(kin, {"palm": kin.parts()["palm"]}, obj, GraspConfig(n_grasps=10))
     assert (s.best, s.top_k, s.n_samples, s.fractions["invalid"]) == (CANNOT_HOLD_N, CANNOT_HOLD_N, 0, 1.0)
+
+
+def test_edge_probes_lie_on_the_convex_creases_only():
+    # a 10 x 20 x 30 mm box: 12 crease edges (total length 240 mm), and 6 face diagonals that are not creases
+    b = trimesh.creation.box(extents=(10.0, 20.0, 30.0))
+    v, f = np.asarray(b.vertices, float), np.asarray(b.faces, np.int64)
+    e = closing._edge_samples(v, f, 0.5)
+    # every point is on two faces of the box at once (|coordinate| = half-extent on two axes)
+    on = np.isclose(np.abs(e), [5.0, 10.0, 15.0], atol=1e-9)
+    assert np.all(on.sum(axis=1) >= 2)
+    # spacing <= 0.5 mm along each edge: 4 x (19 + 39 + 59) interior points
+    assert len(e) == 4 * (19 + 39 + 59)
+    # a concave crease (an L-shaped solid's inner edge) is not sampled
+    from shapely.geometry import Polygon
+
+    ell = trimesh.creation.extrude_polygon(Polygon([(0, 0), (20, 0), (20, 5), (5, 5), (5, 20), (0, 20)]), 5.0)
+    el = closing._edge_samples(np.asarray(ell.vertices, float), np.asarray(ell.faces, np.int64), 0.5)
+    inner = np.all(np.isclose(el[:, :2], [5.0, 5.0], atol=1e-9), axis=1)
+    assert not inner.any()
+    assert np.any(np.all(np.isclose(el[:, :2], [20.0, 0.0], atol=1e-9), axis=1))  # a convex vertical edge is
+    assert len(closing._edge_samples(v, f, 0.0)) == 0
