@@ -13,6 +13,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from gripcad.cli import _common as _cli_common
 from gripcad.cli._common import add_object_options, info, object_options
 from gripcad.errors import UserError
 
@@ -80,6 +81,8 @@ def add_parser(subparsers):
     p.add_argument("--quick", action="store_true",
                    help=f"small demo preset (~1 min): {', '.join(f'{k}={v}' for k, v in QUICK.items())}")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON document (run folder, winner, Table I) on stdout instead of the summary")
     p.add_argument("--out", default="out", help="output root (default out); the run goes to OUT/stl/RUN_NAME")
     p.add_argument("--run-name", default=None, help="run folder name (default from objects, metric, seed)")
     p.add_argument("--resume", default=None, metavar="RUN_DIR", help="continue the run in RUN_DIR")
@@ -329,10 +332,36 @@ def _run_and_write(args, opts, problem, config, x0, executor, run_dir, resume, t
     info(f"best objective {best.objective:.6g} ({best.reason.value}); winner feasible on re-check: "
          f"{report.feasible}; optimised >= baseline: {table['optimised_objective_at_least_baseline']}",
          quiet=args.quiet)
-    print(str(run_dir))
+    if getattr(args, "json", False):
+        _cli_common.print_json(outputs.json_safe({"run_dir": str(run_dir), "best": best.to_json(),
+                                                  "winner_feasible_on_export": bool(report.feasible),
+                                                  "evaluation": table}))
+    else:
+        print(_summary(run_dir, best.to_json()["params"], table))
     if not (best.feasible and report.feasible):
         why = best.reason.value if not best.feasible else report.reason.value
         print(f"gripcad: no feasible design found: the winner fails {why} (see {run_dir / 'constraints.json'}); "
               f"try more --generations or wider bounds", file=sys.stderr)
         return 3
     return 0
+
+
+def _summary(run_dir, design: dict[str, float], table) -> str:
+    """The one-screen result of a run: the winner's design variables (name -> value) and Table I (stdout)."""
+    unit = "N, lower is better" if table["lower_is_better"] else "higher is better"
+    cols = [("parallel_jaw", "parallel jaw"), ("baseline_adaptive", "baseline"), ("optimised_adaptive", "optimised")]
+    lines = [f"run folder: {run_dir}", "winner: " + ", ".join(f"{n} = {v:g}" for n, v in design.items()),
+             f"Table I ({table['metric']}, {unit}):", f"  {'':14s}" + "".join(f"{label:>14s}" for _, label in cols)]
+    objects = list(table["comparison"])
+    for obj in objects:
+        for row, key in (("best", "best"), ("top-k", "top_k")):
+            cells = []
+            for c, _label in cols:
+                col = table["columns"][c]
+                v = col.get(key, {}).get(obj) if col.get("available") else None
+                mark = "" if col.get("feasible", True) else "*"
+                cells.append(f"{v:13.3f}{mark or ' '}" if v is not None else f"{'-':>13s} ")
+            lines.append(f"  {row + ' ' + obj:14s}" + "".join(cells))
+    if any(not table["columns"][c].get("feasible", True) for c, _ in cols if table["columns"][c].get("available")):
+        lines.append("  * infeasible under this run's checks (scored anyway, for comparison)")
+    return "\n".join(lines)

@@ -136,3 +136,27 @@ def test_bounds_that_do_not_fit_the_template(tmp_path, egad_dir, capsys):
                  "--bound", "palm_mm=1:2", "--quiet"])
     assert code == 2 and "not a symmetric design variable" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.egad
+def test_json_output_is_one_document_matching_the_run_folder(tmp_path, egad_dir, capsys):
+    """`design --json`: stdout is exactly one JSON document; it names the run folder and carries the same winner
+    and Table I the folder holds. The default human summary shows the winner and a Table I row per object."""
+    from gripcad.cli.design import _summary
+
+    _fresh_process()
+    code = main(["design", *TINY, "--egad-dir", str(egad_dir), "--out", str(tmp_path), "--run-name", "j", "--json"])
+    out = capsys.readouterr().out
+    doc = json.loads(out)  # raises if anything else was printed on stdout
+    run_dir = tmp_path / "stl" / "j"
+    assert code in (0, 3) and doc["run_dir"] == str(run_dir)
+    assert doc["evaluation"] == json.loads((run_dir / "evaluation.json").read_text())
+    assert doc["best"] == json.loads((run_dir / "run.json").read_text())["best"]
+
+    text = _summary(run_dir, doc["best"]["params"], doc["evaluation"])
+    assert f"run folder: {run_dir}" in text
+    assert set(doc["best"]["params"]) == {"palm_width_mm", "proximal_length_mm", "distal_length_mm"}
+    for n, v in doc["best"]["params"].items():
+        assert f"{n} = {v:g}" in text
+    top = doc["evaluation"]["columns"]["optimised_adaptive"]["top_k"]["E1"]
+    assert any(line.strip().startswith("top-k E1") and f"{top:.3f}" in line for line in text.splitlines())
