@@ -24,31 +24,41 @@ _GEOM_CACHE: OrderedDict[str, _PartGeometry] = OrderedDict()
 _GEOM_CACHE_SIZE = 128
 
 
-@dataclass(frozen=True)
 class _PartGeometry:
-    corners: np.ndarray  # (8, 3) mm, local AABB corners
-    bvh: object  # fcl.BVHModel
-    manifold: object  # manifold3d.Manifold
+    """AABB corners (8, 3) mm local, manifold3d solid, and the fcl BVH, built on first use: only parts that reach
+    the narrow phase pay for it (the BVH of a given mesh is the same whenever it is built)."""
+
+    __slots__ = ("corners", "manifold", "_v", "_f", "_bvh")
+
+    def __init__(self, corners: np.ndarray, manifold, v: np.ndarray, f: np.ndarray):
+        self.corners, self.manifold, self._v, self._f, self._bvh = corners, manifold, v, f, None
+
+    @property
+    def bvh(self):
+        """fcl.BVHModel of the mesh, built once per geometry."""
+        if self._bvh is None:
+            import fcl
+
+            bvh = fcl.BVHModel()
+            bvh.beginModel(len(self._v), len(self._f))
+            bvh.addSubModel(self._v, self._f)
+            bvh.endModel()
+            self._bvh = bvh
+        return self._bvh
 
 
 def part_geometry(vertices: np.ndarray, faces: np.ndarray, key: str | None = None) -> _PartGeometry:
-    """fcl BVH + manifold3d solid + AABB corners of one part, cached by geometry hash."""
+    """manifold3d solid + AABB corners of one part (fcl BVH on first use), cached by geometry hash."""
     key = key or geometry_hash(vertices, faces)
     g = _GEOM_CACHE.get(key)
     if g is not None:
         _GEOM_CACHE.move_to_end(key)
         return g
-    import fcl
-
     v = np.ascontiguousarray(vertices, dtype=np.float64)
     f = np.ascontiguousarray(faces, dtype=np.int32)
-    bvh = fcl.BVHModel()
-    bvh.beginModel(len(v), len(f))
-    bvh.addSubModel(v, f)
-    bvh.endModel()
     lo, hi = v.min(axis=0), v.max(axis=0)
     corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
-    g = _PartGeometry(corners, bvh, manifold_of(v, faces))
+    g = _PartGeometry(corners, manifold_of(v, faces), v, f)
     _GEOM_CACHE[key] = g
     if len(_GEOM_CACHE) > _GEOM_CACHE_SIZE:
         _GEOM_CACHE.popitem(last=False)
@@ -167,18 +177,25 @@ class InterferenceEngine:
         self.parts = tuple(p for _, p in instances)
         geo = {p: part_geometry(*parts[p], key=keys.get(p)) for p in set(self.parts)}
         self._geo = [geo[p] for p in self.parts]
-        self._objs = [fcl.CollisionObject(g.bvh, fcl.Transform()) for g in self._geo]
+        self._objs: list = [None] * len(self._geo)  # fcl.CollisionObject per instance, made on first use
         self._at: list = [None] * len(self._objs)  # (id(poses), k) each fcl object is placed at
         self.corners = np.stack([g.corners for g in self._geo])  # (I, 8, 3)
 
+    def _obj(self, i: int):
+        """Instance i's fcl.CollisionObject (its part's BVH is built on first use, then shared)."""
+        o = self._objs[i]
+        if o is None:
+            o = self._objs[i] = self._fcl.CollisionObject(self._geo[i].bvh, self._fcl.Transform())
+        return o
+
     def _set(self, i: int, T: np.ndarray) -> None:
-        self._objs[i].setTransform(self._fcl.Transform(T[:3, :3], T[:3, 3]))
+        self._obj(i).setTransform(self._fcl.Transform(T[:3, :3], T[:3, 3]))
         self._at[i] = None
 
     def _place(self, i: int, k: int, poses: np.ndarray) -> None:
         """Put instance i at pose k of ``poses`` unless it is there already (one fcl.Transform per change)."""
         if self._at[i] != (id(poses), k):
-            self._objs[i].setTransform(self._fcl.Transform(poses[i, k, :3, :3], poses[i, k, :3, 3]))
+            self._obj(i).setTransform(self._fcl.Transform(poses[i, k, :3, :3], poses[i, k, :3, 3]))
             self._at[i] = (id(poses), k)
 
     def _distance_placed(self, i: int, j: int) -> tuple[float, np.ndarray]:
@@ -300,7 +317,8 @@ class InterferenceEngine:
             i, j = ia_l[p], ib_l[p]
             for r in (i, j):
                 if at[r] != k:
-                    objs[r].setTransform(Tr(poses[r, k, :3, :3], poses[r, k, :3, 3]))
+                    o = objs[r] if objs[r] is not None else self._obj(r)
+                    o.setTransform(Tr(poses[r, k, :3, :3], poses[r, k, :3, 3]))
                     at[r] = k
             n_fcl += 1
             if clear_of[p]:
