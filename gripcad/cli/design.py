@@ -306,6 +306,7 @@ def _run_and_write(args, opts, problem, config, x0, executor, run_dir, resume, t
         "seed": opts.seed,
         "executor": {"kind": executor.kind, "workers": executor.workers},
         "versions": outputs.versions(),
+        "git_hash": _git_hash(),
         "generations": result.generations,
         "converged": result.converged,
         "nfev": result.nfev,
@@ -365,3 +366,9 @@ def _summary(run_dir, design: dict[str, float], table) -> str:
     if any(not table["columns"][c].get("feasible", True) for c, _ in cols if table["columns"][c].get("available")):
         lines.append("  * infeasible under this run's checks (scored anyway, for comparison)")
     return "\n".join(lines)
+
+
+def _git_hash():
+    from gripcad.report.design_report import git_hash
+
+    return git_hash()

@@ -279,7 +279,8 @@ def versions() -> dict:
     return out
 
 
-def _git_hash() -> str | None:
+def git_hash() -> str | None:
+    """The commit of the gripcad checkout this code runs from, or None (an installed wheel, no git)."""
     import subprocess
 
     try:
@@ -404,7 +405,7 @@ def _sec_repro(data, tables, figures, missing):
     if data.run is None:
         missing.append("reproducibility: no run.json")
     if not run.get("git_hash"):
-        run["git_hash_at_report"] = _git_hash()
+        run["git_hash_at_report"] = git_hash()
         missing.append("git hash of the run: not recorded in run.json (the report's own checkout is shown)")
     repro_keys = ("command", "seed", "git_hash", "git_hash_at_report", "template", "objects", "generations",
                   "nfev", "versions", "timings_s", "timings")

@@ -4,6 +4,7 @@ Ctrl-C then ``--resume`` ends exactly where the uninterrupted run ends, and the 
 from __future__ import annotations
 
 import json
+import re
 
 import pytest
 
@@ -151,7 +152,10 @@ def test_json_output_is_one_document_matching_the_run_folder(tmp_path, egad_dir,
     run_dir = tmp_path / "stl" / "j"
     assert code in (0, 3) and doc["run_dir"] == str(run_dir)
     assert doc["evaluation"] == json.loads((run_dir / "evaluation.json").read_text())
-    assert doc["best"] == json.loads((run_dir / "run.json").read_text())["best"]
+    run = json.loads((run_dir / "run.json").read_text())
+    assert doc["best"] == run["best"]
+    # reproducibility: the run records the commit it ran from (this checkout is a git clone, here and in CI)
+    assert re.fullmatch(r"[0-9a-f]{40}", run["git_hash"] or "")
 
     text = _summary(run_dir, doc["best"]["params"], doc["evaluation"])
     assert f"run folder: {run_dir}" in text
