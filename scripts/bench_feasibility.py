@@ -113,7 +113,7 @@ def main(argv=None) -> int:
               file=sys.stderr)
     # repeat the baseline with everything cached (unchanged parts between candidates are the common case)
     t = time.perf_counter()
-    evaluate_full(tpl, cands[0], build=b0, meshes=m0, full=True)
+    ev_w = evaluate_full(tpl, cands[0], build=b0, meshes=m0, full=True)
     warm_baseline = time.perf_counter() - t
 
     med = statistics.median(check_s)
@@ -124,10 +124,11 @@ def main(argv=None) -> int:
         print(f"  {k:28s} {v * 1e3:8.1f} ms  {100 * v / tot:5.1f} %")
 
     naive, man, n_pairs = _naive_reference(ev0, 6 if args.quick else 20)
-    # the engine's cost per pair-pose over the baseline's sampled states (both modes)
-    eng = (dict(ev0.report.timings_s)["interference_parallel"] + dict(ev0.report.timings_s)[
+    # the engine's cost per pair-pose over the baseline's sampled states (both modes), warm (the first call
+    # also pays numba's kernel load and the BVH builds)
+    eng = (dict(ev_w.report.timings_s)["interference_parallel"] + dict(ev_w.report.timings_s)[
         "interference_encompassing"])
-    pp = n_pairs * (ev0.report.n_poses["parallel"] + ev0.report.n_poses["encompassing"])
+    pp = n_pairs * (ev_w.report.n_poses["parallel"] + ev_w.report.n_poses["encompassing"])
     eng_pp = eng / pp
     print(f"\ninterference per pair-pose: engine {eng_pp * 1e6:.2f} us, naive fcl (BVH per pose) "
           f"{naive * 1e6:.1f} us ({naive / eng_pp:.0f}x), manifold-only {man * 1e6:.1f} us ({man / eng_pp:.0f}x)")

@@ -270,16 +270,21 @@ class InterferenceEngine:
         cum[:, 0] = 0.0
         if active.size:
             A, B = ia[active], ib[active]
-            rel_R, rel_t = relative_poses(poses[A], poses[B])  # (P', m, ...)
+            from gripcad.feasibility.relmotion import relative_motion
+
             cand = sph[active]
             cov = None if covered is None else np.asarray(covered, dtype=bool)[active]
-            if motion_tol_mm is not None and cand.shape[1] > 1:
+            thin = motion_tol_mm is not None and cand.shape[1] > 1
+            half = None
+            if thin:
                 half = 0.5 * (hi_l[B] - lo_l[B])
                 pin = np.array([pairs[k].b_is_pin for k in active])
                 if np.any(pin):  # a pin counts as its axis segment: zero its two short half-extents
                     axis_only = np.where(half == half.max(axis=1, keepdims=True), half, 0.0)
                     half = np.where(pin[:, None], axis_only, half)
-                step = relative_step(rel_R, rel_t, ctr_local[B], half)
+            # relative_poses + relative_step in one numba pass (same formulas; no (P', m) gathered copies)
+            rel_R, rel_t, step = relative_motion(poses, A, B, ctr_local[B], half)  # (P', m, ...)
+            if thin:
                 if cov is not None:  # leaving a covered run: force a new bucket (and a larger cum: still a bound)
                     step = np.where(cov[:, :-1] & ~cov[:, 1:], np.maximum(step, 2.0 * motion_tol_mm), step)
                 cand &= thin_by_relative_motion(step, motion_tol_mm)

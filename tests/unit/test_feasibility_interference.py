@@ -163,3 +163,34 @@ def test_covered_states_are_not_tested_and_the_next_uncovered_one_is(engine):
     assert part.max_volume_mm3[0] == pytest.approx(plain.max_volume_mm3[0], rel=1e-3)
     everything = engine.sweep(P, pairs, covered=np.ones((1, m), dtype=bool), **kw)
     assert everything.n_fcl == 0 and everything.first_hit[0] == -1
+
+
+def test_relmotion_kernel_matches_the_numpy_relative_poses_and_steps():
+    """The sweep's numba kernel gives relative_poses + relative_step of the gathered pairs: rotations and
+    translations to 1e-12, steps to the rounding of arccos near 1 (1e-6 mm), NaN for unreachable states."""
+    from gripcad.feasibility.interference import relative_poses, relative_step
+    from gripcad.feasibility.relmotion import relative_motion
+
+    rng = np.random.default_rng(5)
+    n_inst, m = 5, 40
+    poses = np.empty((n_inst, m, 4, 4))
+    for i in range(n_inst):
+        base = _rigid(rng)
+        for k in range(m):  # smooth motion: a turn about a random axis plus a drift
+            T = trimesh.transformations.rotation_matrix(0.02 * k * (i + 1), rng.normal(size=3) if k == 0 else
+                                                        [1, i, 2])
+            T[:3, 3] = 0.5 * k * np.array([1.0, -i, 0.3])
+            poses[i, k] = base @ T
+    poses[:, 7] = np.nan  # an unreachable state
+    ia, ib = np.triu_indices(n_inst, 1)
+    ctr = rng.normal(size=(ia.size, 3)) * 10
+    half = rng.uniform(0.5, 30, size=(ia.size, 3))
+    half[0, :2] = 0.0  # a pin's axis segment
+    R0, t0 = relative_poses(poses[ia], poses[ib])
+    s0 = relative_step(R0, t0, ctr, half)
+    R1, t1, s1 = relative_motion(poses, ia, ib, ctr, half)
+    np.testing.assert_allclose(R1, R0, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(t1, t0, rtol=0, atol=1e-9)
+    assert np.array_equal(np.isnan(s1), np.isnan(s0)) and np.isnan(s1[:, 6:8]).all()
+    np.testing.assert_allclose(s1, s0, rtol=1e-9, atol=1e-6)
+    assert relative_motion(poses, ia, ib, ctr, None)[2] is None
