@@ -258,24 +258,27 @@ def build_model(kin, part_meshes: dict, config) -> ClosingModel:
     role[finger < 0] = 0
     p0 = np.full((n_i, 3, 4), np.nan)
     p1 = np.full((n_i, J + 1, 3, 4), np.nan)
-    p2 = np.full((n_i, J + 1, K + 1, 3, 4), np.nan)
+    # every finger row of p2 is written below (valid states) or set NaN (over states); only the rows of static
+    # instances (never read) need the NaN fill, which saves filling the large table twice
+    p2 = np.empty((n_i, J + 1, K + 1, 3, 4))
+    p2[finger < 0] = np.nan
     q1 = np.arange(J + 1) * dq
     qs2 = np.repeat(q1, K + 1)
     qd2 = qs2 + np.tile(np.arange(K + 1) * dq, J + 1)
     over = qd2 > q_max + 1e-9
-    qd2c = np.minimum(qd2, q_max)
+    keep = ~over  # the states past q_max are NaN: not computed (the template's poses are per state)
     has_prox = np.zeros(len(fingers), dtype=bool)
     for fi, fname in enumerate(fingers):
         t1 = kin.finger_poses(fname, q1, q1)
-        t2 = kin.finger_poses(fname, qd2c, qs2) if K > 0 else {}
+        t2 = kin.finger_poses(fname, qd2[keep], qs2[keep]) if K > 0 else {}
         for ii, inst in enumerate(insts):
             if inst.finger != fname:
                 continue
             p1[ii] = np.asarray(t1[inst.name])[:, :3, :]
             if K > 0:
-                tt = np.asarray(t2[inst.name]).copy()
-                tt[over] = np.nan
-                p2[ii] = tt.reshape(J + 1, K + 1, 4, 4)[:, :, :3, :]
+                flat = p2[ii].reshape((J + 1) * (K + 1), 3, 4)  # a view
+                flat[keep] = np.asarray(t2[inst.name])[:, :3, :]
+                flat[over] = np.nan
             else:
                 p2[ii, :, 0] = p1[ii]
             has_prox[fi] |= role[ii] == ROLE_CODES["proximal"]
@@ -320,10 +323,10 @@ def build_model(kin, part_meshes: dict, config) -> ClosingModel:
         ok1 = np.all(np.isfinite(p1[sel]), axis=(0, 2, 3))
         bad = np.flatnonzero(~ok1)
         j_max[fi] = (bad[0] - 1) if bad.size else J
-        ok2 = np.all(np.isfinite(p2[sel]), axis=(0, 3, 4))  # (J+1, K+1)
-        for j in range(J + 1):
-            b = np.flatnonzero(~ok2[j])
-            k_max[fi, j] = (b[0] - 1) if b.size else K
+        bad2 = np.zeros((J + 1, K + 1), dtype=bool)
+        for ii in np.flatnonzero(sel):
+            bad2 |= ~np.all(np.isfinite(p2[ii]), axis=(2, 3))  # (J+1, K+1)
+        k_max[fi] = np.where(bad2.any(axis=1), bad2.argmax(axis=1) - 1, K)
     is_palm = finger < 0
     palm_z = max((float((np.asarray(part_meshes[i.part].vertices) @ p0[ii, 2, :3]).max() + p0[ii, 2, 3])
                   for ii, i in enumerate(insts) if i.finger is None), default=0.0)
