@@ -41,7 +41,7 @@ class _PartGeometry:
 
             bvh = fcl.BVHModel()
             bvh.beginModel(len(self._v), len(self._f))
-            bvh.addSubModel(self._v, self._f)
+            bvh.addSubModel(self._v, self._f.tolist())  # python-fcl reads rows: lists are faster
             bvh.endModel()
             self._bvh = bvh
         return self._bvh
@@ -270,7 +270,7 @@ class InterferenceEngine:
         cum[:, 0] = 0.0
         if active.size:
             A, B = ia[active], ib[active]
-            from gripcad.feasibility.relmotion import relative_motion
+            from gripcad.feasibility.relmotion import box_overlap, relative_motion
 
             cand = sph[active]
             cov = None if covered is None else np.asarray(covered, dtype=bool)[active]
@@ -294,16 +294,12 @@ class InterferenceEngine:
             # broad phase 2, only where the spheres meet: b's box in a's OWN frame against a's tight box and
             # the other way round (frame-invariant); a gap > margin on any axis proves separation
             pi, ki = np.nonzero(cand)
-            R, t = rel_R[pi, ki], rel_t[pi, ki]
-            Ai, Bi = A[pi], B[pi]
-            mg = margin[active][pi, 0]
-            g_ab, in_ab = _box_gap(lo_l[Ai], hi_l[Ai], self.corners[Bi], R, t)
-            RT = np.swapaxes(R, -1, -2)
-            g_ba, in_ba = _box_gap(lo_l[Bi], hi_l[Bi], self.corners[Ai], RT, -(RT @ t[..., None])[..., 0])
-            ok = np.all(g_ab <= mg, axis=1) & np.all(g_ba <= mg, axis=1)
+            mg = margin[active][pi, 0].ravel()
+            # _box_gap both ways at every (pair, pose) entry, in one numba pass
+            ok, inside = box_overlap(lo_l, hi_l, self.corners, rel_R, rel_t, A, B, pi, ki, mg)
             near[active[pi[ok]], ki[ok]] = True
             # one box inside the other: fcl may miss a mesh inside a mesh (fcl #78), manifold3d decides
-            contain[active[pi[ok]], ki[ok]] = (in_ab | in_ba)[ok]
+            contain[active[pi[ok]], ki[ok]] = inside[ok]
         req, n_fcl, n_man = fcl.CollisionRequest(), 0, 0
         self._at = [None] * len(self._objs)  # placements are per sweep (ids of dead arrays can be reused)
         # pose-major order: every instance is placed once per pose (not once per pair and pose); each pair still

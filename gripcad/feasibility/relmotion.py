@@ -90,3 +90,57 @@ def relative_motion(poses: np.ndarray, ia: np.ndarray, ib: np.ndarray, ctr_b: np
     hb = np.zeros((n, 3)) if half_b is None else np.ascontiguousarray(half_b, dtype=np.float64)
     _kernel(poses, ia, ib, np.ascontiguousarray(ctr_b, dtype=np.float64), hb, _SIGNS, rel_R, rel_t, step)
     return rel_R, rel_t, (None if half_b is None else step)
+
+
+@nb.njit(cache=True)
+def _box_kernel(lo, hi, corners, rel_R, rel_t, A, B, pi, ki, mg, ok, contain):  # pragma: no cover - compiled
+    cb = np.empty((8, 3))
+    for n in range(pi.size):
+        p, k = pi[n], ki[n]
+        a, b = A[p], B[p]
+        good = True
+        inside_any = False
+        for side in range(2):
+            u, v = (a, b) if side == 0 else (b, a)  # v's box corners placed in u's frame
+            for c in range(8):
+                for r in range(3):
+                    if side == 0:  # corners_b @ R^T + t
+                        cb[c, r] = (corners[v, c, 0] * rel_R[p, k, r, 0] + corners[v, c, 1] * rel_R[p, k, r, 1]
+                                    + corners[v, c, 2] * rel_R[p, k, r, 2]) + rel_t[p, k, r]
+                    else:  # corners_a @ R + (-(R^T t))
+                        tt = -(rel_R[p, k, 0, r] * rel_t[p, k, 0] + rel_R[p, k, 1, r] * rel_t[p, k, 1]
+                               + rel_R[p, k, 2, r] * rel_t[p, k, 2])
+                        cb[c, r] = (corners[v, c, 0] * rel_R[p, k, 0, r] + corners[v, c, 1] * rel_R[p, k, 1, r]
+                                    + corners[v, c, 2] * rel_R[p, k, 2, r]) + tt
+            inside = True
+            for r in range(3):
+                lo_b, hi_b = cb[0, r], cb[0, r]
+                for c in range(1, 8):
+                    lo_b = min(lo_b, cb[c, r])
+                    hi_b = max(hi_b, cb[c, r])
+                gap = max(lo[u, r] - hi_b, lo_b - hi[u, r])
+                if not gap <= mg[n]:
+                    good = False
+                if not (lo_b >= lo[u, r] and hi_b <= hi[u, r]):
+                    inside = False
+            inside_any = inside_any or inside
+        ok[n] = good
+        contain[n] = inside_any
+
+
+def box_overlap(lo: np.ndarray, hi: np.ndarray, corners: np.ndarray, rel_R: np.ndarray, rel_t: np.ndarray,
+                A: np.ndarray, B: np.ndarray, pi: np.ndarray, ki: np.ndarray,
+                mg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The sweep's second broad phase at (pair pi, pose ki) entries: b's box in a's own frame against a's
+    tight box and the other way round (``interference._box_gap`` twice). lo, hi : (I, 3) local boxes; corners :
+    (I, 8, 3); rel_R, rel_t from :func:`relative_motion`; A, B : (P',) instance rows; mg : (N,) margins mm.
+    Returns ok (N,) (no axis gap > margin either way) and contain (N,) (one box inside the other)."""
+    n = np.asarray(pi).size
+    ok = np.empty(n, dtype=np.bool_)
+    contain = np.empty(n, dtype=np.bool_)
+    _box_kernel(np.ascontiguousarray(lo, dtype=np.float64), np.ascontiguousarray(hi, dtype=np.float64),
+                np.ascontiguousarray(corners, dtype=np.float64), rel_R, rel_t,
+                np.ascontiguousarray(A, dtype=np.int64), np.ascontiguousarray(B, dtype=np.int64),
+                np.ascontiguousarray(pi, dtype=np.int64), np.ascontiguousarray(ki, dtype=np.int64),
+                np.ascontiguousarray(mg, dtype=np.float64), ok, contain)
+    return ok, contain

@@ -194,3 +194,37 @@ def test_relmotion_kernel_matches_the_numpy_relative_poses_and_steps():
     assert np.array_equal(np.isnan(s1), np.isnan(s0)) and np.isnan(s1[:, 6:8]).all()
     np.testing.assert_allclose(s1, s0, rtol=1e-9, atol=1e-6)
     assert relative_motion(poses, ia, ib, ctr, None)[2] is None
+
+
+def test_box_overlap_kernel_matches_box_gap_both_ways():
+    """The sweep's numba box test gives the verdicts of interference._box_gap a-in-b and b-in-a, including
+    containment, on random boxes at random rigid placements (some nested, some near the margin)."""
+    from gripcad.feasibility.interference import _box_gap
+    from gripcad.feasibility.relmotion import box_overlap, relative_motion
+
+    rng = np.random.default_rng(9)
+    n_inst, m = 6, 30
+    lo = -rng.uniform(1, 30, size=(n_inst, 3))
+    hi = rng.uniform(1, 30, size=(n_inst, 3))
+    lo[0], hi[0] = -40.0, 40.0
+    lo[1], hi[1] = lo[0] + 5, hi[0] - 5  # box 1 nests inside box 0 when they sit together
+    sel = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)])  # (8, 3) lo/hi per axis
+    corners = np.where(sel[None] == 0, lo[:, None, :], hi[:, None, :])  # (I, 8, 3)
+    poses = np.empty((n_inst, m, 4, 4))
+    for i in range(n_inst):
+        for k in range(m):
+            poses[i, k] = _rigid(rng)
+            poses[i, k, :3, 3] *= 0.15
+    poses[1] = poses[0]
+    ia, ib = np.triu_indices(n_inst, 1)
+    R_, t_, _ = relative_motion(poses, ia, ib, np.zeros((ia.size, 3)), None)
+    pi, ki = np.nonzero(np.ones(R_.shape[:2], dtype=bool))
+    mg = rng.choice([0.0, 0.2, 5.0], size=pi.size)
+    R, t, Ai, Bi = R_[pi, ki], t_[pi, ki], ia[pi], ib[pi]
+    g_ab, in_ab = _box_gap(lo[Ai], hi[Ai], corners[Bi], R, t)
+    RT = np.swapaxes(R, -1, -2)
+    g_ba, in_ba = _box_gap(lo[Bi], hi[Bi], corners[Ai], RT, -(RT @ t[..., None])[..., 0])
+    ok, inside = box_overlap(lo, hi, corners, R_, t_, ia, ib, pi, ki, mg)
+    want = np.all(g_ab <= mg[:, None], axis=1) & np.all(g_ba <= mg[:, None], axis=1)
+    assert np.array_equal(ok, want) and 0 < want.sum() < want.size
+    assert np.array_equal(inside, in_ab | in_ba) and inside.any()
