@@ -108,6 +108,43 @@ def _edge_samples(v: np.ndarray, f: np.ndarray, spacing_mm: float, crease_deg: f
     return a[idx] + t[:, None] * (b[idx] - a[idx])
 
 
+def _row_ids(rows: np.ndarray) -> np.ndarray:
+    """``np.unique(rows, axis=0, return_inverse=True)[1]`` for rows (p, d) of non-negative ints, as one int64 key
+    per row (mixed radix: the numeric order of the keys is the lexicographic order of the rows), ~10x faster."""
+    base = rows.max(axis=0) + 1
+    if np.prod(base.astype(np.float64)) >= 2.0**62:
+        return np.unique(rows, axis=0, return_inverse=True)[1].ravel()
+    key = np.zeros(len(rows), dtype=np.int64)
+    for c in range(rows.shape[1]):
+        key = key * base[c] + rows[:, c]
+    return np.unique(key, return_inverse=True)[1].ravel()
+
+
+@nb.njit(cache=True)
+def _spheres(pts, lo, hi):
+    """Centroid (c, 3) and radius (c,) of the point ranges pts[lo[i]:hi[i]] (the same arithmetic as numpy's
+    ``mean(axis=0)`` and ``norm(axis=1).max()``: row-sequential sums, then one division)."""
+    n = lo.shape[0]
+    cen = np.zeros((n, 3))
+    rad = np.zeros(n)
+    for i in range(n):
+        for k in range(3):
+            acc = pts[lo[i], k]
+            for q in range(lo[i] + 1, hi[i]):
+                acc += pts[q, k]
+            cen[i, k] = acc / (hi[i] - lo[i])
+        best = -np.inf
+        for q in range(lo[i], hi[i]):
+            dx = pts[q, 0] - cen[i, 0]
+            dy = pts[q, 1] - cen[i, 1]
+            dz = pts[q, 2] - cen[i, 2]
+            d = np.sqrt(dx * dx + dy * dy + dz * dz)
+            if d > best:
+                best = d
+        rad[i] = best
+    return cen, rad
+
+
 def make_probe(vertices: np.ndarray, faces: np.ndarray, spacing_mm: float, *, seed: int = 0,
                edge_spacing_mm: float = 0.0) -> Probe:
     """Probe points of a part mesh: vertices (v, 3) mm + area-weighted samples, ~1 per spacing_mm^2, + points
@@ -127,25 +164,21 @@ def make_probe(vertices: np.ndarray, faces: np.ndarray, spacing_mm: float, *, se
                      _edge_samples(v, f, edge_spacing_mm)])
     cell = np.floor((pts - pts.min(axis=0)) / _CLUSTER_MM).astype(np.int64)
     sup = cell // _SUPER
-    _, inv = np.unique(np.hstack([sup, cell]), axis=0, return_inverse=True)  # clusters of a super are adjacent
-    inv = inv.ravel()
+    inv = _row_ids(np.hstack([sup, cell]))  # clusters of a super are adjacent
     order = np.argsort(inv, kind="stable")
     pts = pts[order]
     inv = inv[order]
     nc = int(inv.max()) + 1
     start = np.searchsorted(inv, np.arange(nc))
     end = np.append(start[1:], len(inv))
-    centre = np.array([pts[s:e].mean(axis=0) for s, e in zip(start, end, strict=True)])
-    rad = np.array([np.linalg.norm(pts[s:e] - c, axis=1).max() for s, e, c in zip(start, end, centre, strict=True)])
+    centre, rad = _spheres(pts, start.astype(np.int64), end.astype(np.int64))
     lo, hi = v.min(axis=0), v.max(axis=0)
     bc = 0.5 * (lo + hi)
     csup = sup[order][start]  # (c, 3) super cell of each cluster
     brk = np.flatnonzero(np.any(csup[1:] != csup[:-1], axis=1)) + 1
     s_start = np.concatenate([[0], brk]).astype(np.int64)
     s_end = np.append(s_start[1:], nc).astype(np.int64)
-    s_centre = np.array([pts[start[a]:end[b - 1]].mean(axis=0) for a, b in zip(s_start, s_end, strict=True)])
-    s_rad = np.array([np.linalg.norm(pts[start[a]:end[b - 1]] - c, axis=1).max()
-                      for a, b, c in zip(s_start, s_end, s_centre, strict=True)])
+    s_centre, s_rad = _spheres(pts, start[s_start].astype(np.int64), end[s_end - 1].astype(np.int64))
     return Probe(np.ascontiguousarray(pts), start.astype(np.int64), end.astype(np.int64), centre, rad, bc,
                  float(np.linalg.norm(pts - bc, axis=1).max()), v, s_start, s_end, s_centre, s_rad)
 

@@ -87,14 +87,23 @@ class Closed:
     n_drawn: int
 
 
+def _chunk(n: int, got: int, drawn: int) -> int:
+    """Samples to test next when ``got`` of ``n`` were accepted among the first ``drawn``: the first chunk is
+    max(64, n); later ones are sized by the acceptance rate so far (+16), so the last chunk tests few
+    samples past the n-th accepted one. The selection (the first n accepted, in stream order) does not depend
+    on the chunk sizes, only the wasted work does."""
+    if drawn == 0 or got == 0:
+        return max(64, n)
+    return int(math.ceil((n - got) * drawn / got)) + 16
+
+
 def select_samples(model, grid, pool_poses: np.ndarray, n: int, open_penetration_mm: float) -> tuple[np.ndarray, int]:
     """First n indices of pool_poses (N, 4, 4) whose open gripper is not deeper than open_penetration_mm."""
     keep = []
     got = 0
     drawn = 0
-    chunk = max(64, n)
     while got < n and drawn < len(pool_poses):
-        sl = np.arange(drawn, min(drawn + chunk, len(pool_poses)))
+        sl = np.arange(drawn, min(drawn + _chunk(n, got, drawn), len(pool_poses)))
         clr = closing.open_clearance(model, grid, pool_poses[sl], -open_penetration_mm)
         ok = sl[clr >= -open_penetration_mm]
         need = n - got
@@ -114,9 +123,8 @@ def select_retracted(model, grid, pool_poses: np.ndarray, n: int, open_penetrati
     returns (indices, samples drawn, standoffs (n,) mm)."""
     keep, backs = [], []
     got = drawn = 0
-    chunk = max(64, n)
     while got < n and drawn < len(pool_poses):
-        sl = np.arange(drawn, min(drawn + chunk, len(pool_poses)))
+        sl = np.arange(drawn, min(drawn + _chunk(n, got, drawn), len(pool_poses)))
         back = closing.standoff(model, grid, pool_poses[sl], open_penetration_mm, max_standoff_mm)
         ok = np.isfinite(back)
         sel = sl[ok][: n - got]
