@@ -60,6 +60,9 @@ class BuildResult:
     solids: dict[str, Any] = field(default_factory=dict)
     parts: tuple[PartSpec, ...] = ()
     build_s: float = 0.0
+    #: names of solids whose B-rep the build itself checked (``isValid()`` passed), so that feasibility does not
+    #: run OCCT's analyzer on the same object again
+    brep_checked: frozenset[str] = frozenset()
 
 
 @dataclass(frozen=True)

@@ -204,7 +204,8 @@ def evaluate_full(template, params, *, config: FeasibilityConfig | None = None, 
             # cached per mesh geometry hash: an identical tessellation comes from an identical B-rep
             probs = mesh_validity(m.vertices, m.faces, part_geometry(m.vertices, m.faces, keys[n]).manifold).problems()
             solid = build.solids.get(n) if getattr(build, "solids", None) else None
-            if solid is not None and not _brep_checked(template, solid) and not brep_valid(solid):
+            # the build already ran this very check on the solids it lists (same object, same answer)
+            if solid is not None and n not in getattr(build, "brep_checked", ()) and not brep_valid(solid):
                 probs.insert(0, "invalid B-rep")
             if len(_VALIDITY_CACHE) > 512:
                 _VALIDITY_CACHE.clear()
@@ -284,15 +285,6 @@ def evaluate_full(template, params, *, config: FeasibilityConfig | None = None, 
                             curve, tuple(interferences), tuple(rows), n_poses, q_closed)
     ev.report = rep
     return ev
-
-
-def _brep_checked(template, solid) -> bool:
-    """True when the template's build already ran the same B-rep check (``isValid()``) on this very solid
-    object and it passed (robotiq_like keeps them in ``_VALIDATED``: {id(solid): solid}; a failing one makes
-    the build fail with INVALID_SOLID). Re-running OCCT's analyzer on the same object gives the same answer,
-    so it is skipped; any other solid (or a template without that record) is checked here."""
-    seen = getattr(template, "_VALIDATED", None)
-    return isinstance(seen, dict) and seen.get(id(solid)) is solid
 
 
 _PINFIT_CACHE: dict[bytes, object] = {}

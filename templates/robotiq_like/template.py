@@ -461,17 +461,22 @@ def build(p: Params, *, fidelity: str = "optimiser") -> BuildResult:
     except Exception as exc:  # noqa: BLE001 - an OCP/cadquery exception is a build failure, not a crash
         return BuildResult(False, FailureReason.BUILD_FAILED, f"{type(exc).__name__}: {exc}",
                            build_s=time.perf_counter() - t0)
+    checked = set()
     for name, s in solids.items():
         # prisms extruded from closed wires are valid by construction (tests check every part of 200 random
         # designs); boolean results are B-rep checked here, once per solid object
-        if name in _BOOLEAN_PARTS and _VALIDATED.get(id(s)) is not s:
+        if name not in _BOOLEAN_PARTS:
+            continue
+        if _VALIDATED.get(id(s)) is not s:
             if not s.isValid():
                 return BuildResult(False, FailureReason.INVALID_SOLID, f"solid '{name}' is not a valid B-rep",
                                    solids=solids, parts=parts, build_s=time.perf_counter() - t0)
             if len(_VALIDATED) > 512:
                 _VALIDATED.clear()
             _VALIDATED[id(s)] = s
-    return BuildResult(True, FailureReason.NONE, "", solids=solids, parts=parts, build_s=time.perf_counter() - t0)
+        checked.add(name)
+    return BuildResult(True, FailureReason.NONE, "", solids=solids, parts=parts, build_s=time.perf_counter() - t0,
+                       brep_checked=frozenset(checked))
 
 
 _FIXED_CACHE: dict[tuple, object] = {}

@@ -132,3 +132,15 @@ def test_random_in_bound_designs_build_watertight_or_give_a_typed_reason(name):
             ok, why = _mesh_ok(mesh)
             assert ok, (x, part, why)
     assert sum(reasons.values()) < n  # most random designs are buildable
+
+
+def test_build_lists_the_solids_it_brep_checked():
+    """robotiq_like checks every boolean result with isValid() and says which (feasibility then skips them)."""
+    from gripcad.templates import load_template
+
+    tpl = load_template("robotiq_like")
+    b = tpl.build(tpl.PRESETS["baseline"], fidelity="optimiser")
+    assert b.ok
+    boolean_results = {"base", "follower", "adapter", "servo"}  # the parts made by boolean operations
+    assert b.brep_checked == boolean_results & set(b.solids) and "base" in b.brep_checked
+    assert all(b.solids[n].isValid() for n in b.brep_checked)
