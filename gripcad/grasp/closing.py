@@ -256,6 +256,20 @@ def _speed(tables: np.ndarray, verts: np.ndarray, dq: float) -> float:
 
 
 @nb.njit(cache=True)
+def _mark_nonfinite(table, bad):
+    """bad (a, b) |= some entry of the pose table[a, b] (a, b, 3, 4) is not finite (one pass, no temporaries)."""
+    for a in range(table.shape[0]):
+        for b in range(table.shape[1]):
+            if bad[a, b]:
+                continue
+            for r in range(3):
+                for c in range(4):
+                    if not np.isfinite(table[a, b, r, c]):
+                        bad[a, b] = True
+    return bad
+
+
+@nb.njit(cache=True)
 def _speed_nb(tables, verts):
     best = 0.0
     for r in range(tables.shape[0]):
@@ -356,9 +370,9 @@ def build_model(kin, part_meshes: dict, config) -> ClosingModel:
         ok1 = np.all(np.isfinite(p1[sel]), axis=(0, 2, 3))
         bad = np.flatnonzero(~ok1)
         j_max[fi] = (bad[0] - 1) if bad.size else J
-        bad2 = np.zeros((J + 1, K + 1), dtype=bool)
+        bad2 = np.zeros((J + 1, K + 1), dtype=np.bool_)
         for ii in np.flatnonzero(sel):
-            bad2 |= ~np.all(np.isfinite(p2[ii]), axis=(2, 3))  # (J+1, K+1)
+            _mark_nonfinite(p2[ii], bad2)  # (J+1, K+1): some entry of some instance's pose is not finite
         k_max[fi] = np.where(bad2.any(axis=1), bad2.argmax(axis=1) - 1, K)
     is_palm = finger < 0
     palm_z = max((float((np.asarray(part_meshes[i.part].vertices) @ p0[ii, 2, :3]).max() + p0[ii, 2, 3])
