@@ -57,6 +57,55 @@ def _stratified(area: np.ndarray, k: int) -> np.ndarray:
     return np.unique(np.searchsorted(cum, targets))
 
 
+def first_hits(v: np.ndarray, f: np.ndarray, origins: np.ndarray, dirs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """First hit of each ray on the mesh: ``(ray_ids (h,) int64, locations (h, 3) float64 mm)``.
+
+    Bit-for-bit what ``trimesh.Trimesh(v, f, process=False).ray.intersects_id(origins, dirs,
+    multiple_hits=False, return_locations=True)`` returns with the embreex backend (trimesh 5.2's
+    ``ray_pyembree``: the same scaled float32 Embree scene, the same plane-line hit location on the hit face),
+    without building a Trimesh whose cache re-hashes the arrays on every property read.
+    ``v (n, 3) float64 mm, f (m, 3) int64, origins/dirs (k, 3) float64``.
+    """
+    from embreex import rtcore_scene
+    from embreex.mesh_construction import TriangleMesh
+    from trimesh import intersections, triangles, util
+    from trimesh.constants import tol
+
+    v = np.asarray(v, dtype=np.float64)
+    referenced = np.zeros(len(v), dtype=bool)
+    referenced[f] = True
+    ref = v[referenced]  # trimesh's bounds count referenced vertices only
+    scale = 1.0
+    if len(ref):
+        s = float((np.ptp(np.array([ref.min(axis=0), ref.max(axis=0)]), axis=0) ** 2).sum() ** 0.5)
+        scale = s if s >= tol.zero else 1.0
+    emb_scale = 100.0 / scale  # RayMeshIntersector(scale_to_box=True)._scale
+    emb_origin = v.min(axis=0)
+    scene = rtcore_scene.EmbreeScene()
+    TriangleMesh(scene=scene, vertices=((v - emb_origin) * float(emb_scale)).astype(np.float32),
+                 indices=f.astype(np.int32))
+    ray_origins = np.array(origins, dtype=np.float64)
+    ray_dirs = util.unitize(np.array(dirs, dtype=np.float64))
+    query = scene.run(((ray_origins - emb_origin) * float(emb_scale)).astype(np.float32),
+                      ray_dirs.astype(np.float32))
+    hit = query != -1
+    if not hit.any():
+        return np.zeros(0, dtype=np.int64), np.zeros((0, 3))
+    hit_rays = np.arange(len(ray_origins))[hit]
+    hit_tris = query[hit]
+    tri = v[f]
+    unit, valid_n = triangles.normals(triangles=tri, crosses=triangles.cross(tri))
+    if valid_n.all():
+        face_normals = unit
+    else:
+        face_normals = np.zeros((len(tri), 3))
+        face_normals[valid_n] = unit
+    locs, valid = intersections.planes_lines(plane_origins=tri[:, 0, :][hit_tris],
+                                             plane_normals=face_normals[hit_tris],
+                                             line_origins=ray_origins[hit_rays], line_directions=ray_dirs[hit_rays])
+    return hit_rays[valid], locs
+
+
 _WALL_CACHE: dict[tuple, WallThickness] = {}
 _FLAT_CACHE: dict[tuple, FlatFace] = {}
 
@@ -74,8 +123,6 @@ def wall_thickness(vertices: np.ndarray, faces: np.ndarray, *, min_area_mm2: flo
     hit = _WALL_CACHE.get(ck)
     if hit is not None:
         return hit
-    import trimesh
-
     v = np.asarray(vertices, dtype=np.float64)
     f = np.asarray(faces, dtype=np.int64)
     area, normals, centroids = _face_geometry(v, f)
@@ -84,8 +131,7 @@ def wall_thickness(vertices: np.ndarray, faces: np.ndarray, *, min_area_mm2: flo
     weight = area[idx] if idx.size == area.size else np.full(idx.size, area.sum() / max(idx.size, 1))
     origins = centroids[idx] - normals[idx] * _RAY_EPS_MM
     dirs = -normals[idx]
-    mesh = trimesh.Trimesh(v, f, process=False)
-    tri_ids, ray_ids, locs = mesh.ray.intersects_id(origins, dirs, multiple_hits=False, return_locations=True)
+    ray_ids, locs = first_hits(v, f, origins, dirs)
     thick = np.full(idx.size, np.inf)
     if len(ray_ids):
         d = np.linalg.norm(locs - origins[ray_ids], axis=1) + _RAY_EPS_MM

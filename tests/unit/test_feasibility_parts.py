@@ -99,3 +99,39 @@ def test_manifold_acceptance_agrees_with_the_edge_census():
         census = va.edge_topology(faces)
         accepted = va.manifold_of(b.vertices, faces).status().name == "NoError"
         assert accepted == (census == (True, True))
+
+
+def _ring_mesh():
+    import manifold3d
+
+    block = manifold3d.Manifold.cube([10.0, 10.0, 10.0], True)
+    bore = manifold3d.Manifold.cylinder(20.0, 4.6, 4.6, 64, True)
+    mesh = (block - bore).to_mesh()
+    return np.asarray(mesh.vert_properties[:, :3], np.float64), np.asarray(mesh.tri_verts, np.int64)
+
+
+@pytest.mark.parametrize("which", ["ring", "sphere", "box_with_sliver_and_spare_vertex"])
+def test_first_hits_is_trimesh_embree_intersects_id_bit_for_bit(which):
+    rng = np.random.default_rng(7)
+    if which == "ring":
+        v, f = _ring_mesh()
+    elif which == "sphere":
+        s = trimesh.creation.icosphere(3, radius=17.0)
+        v, f = s.vertices * [1.0, 0.4, 2.0] + [300.0, -40.0, 5.0], s.faces
+    else:
+        b = trimesh.creation.box((40.0, 3.0, 7.0))
+        # an unreferenced far vertex (Embree's origin moves, trimesh's scale ignores it) and a zero-area face
+        v = np.vstack([b.vertices, [[500.0, 500.0, 500.0]]])
+        f = np.vstack([b.faces, [[0, 0, 1]]])
+    v = v @ _rigid(rng)[:3, :3].T
+    f = np.asarray(f, np.int64)
+    area, normals, cent = pr._face_geometry(v, f)
+    ok = area > 0
+    # inward rays from the faces (the wall-thickness use), plus random rays that partly miss
+    o = np.vstack([cent[ok] - normals[ok] * 1e-3, v.mean(0) + rng.normal(scale=30.0, size=(200, 3))])
+    d = np.vstack([-normals[ok], rng.normal(size=(200, 3))])
+    tri, ray, loc = trimesh.Trimesh(v, f, process=False).ray.intersects_id(
+        o, d, multiple_hits=False, return_locations=True)
+    ray2, loc2 = pr.first_hits(v, f, o, d)
+    assert 0 < ray.size < len(o)
+    assert np.array_equal(ray, ray2) and np.array_equal(loc, loc2) and loc.dtype == loc2.dtype
