@@ -42,6 +42,7 @@ CHECKS: tuple[tuple[str, str, FailureReason, str], ...] = (
 )
 EXPENSIVE = ("self_intersection", "part_clearance", "jaw_closure")
 _VALIDITY_CACHE: dict[str, list[str]] = {}
+_VOLUME_CACHE: dict[str, float] = {}  # |signed volume| mm^3 per part geometry hash
 
 
 @dataclass(frozen=True)
@@ -220,8 +221,13 @@ def evaluate_full(template, params, *, config: FeasibilityConfig | None = None, 
     for n, m in meshes.items():
         s = specs.get(n)
         qty, mat, printed = (s.quantity, s.material, s.printed) if s is not None else (1, "PLA", True)
-        vol = abs(float(np.einsum("ij,ij->i", m.vertices[m.faces[:, 0]],
-                                  np.cross(m.vertices[m.faces[:, 1]], m.vertices[m.faces[:, 2]])).sum()) / 6.0)
+        vol = _VOLUME_CACHE.get(keys[n])
+        if vol is None:  # a function of the mesh alone: cached per geometry hash like the validity
+            vol = abs(float(np.einsum("ij,ij->i", m.vertices[m.faces[:, 0]],
+                                      np.cross(m.vertices[m.faces[:, 1]], m.vertices[m.faces[:, 2]])).sum()) / 6.0)
+            if len(_VOLUME_CACHE) > 512:
+                _VOLUME_CACHE.clear()
+            _VOLUME_CACHE[keys[n]] = vol
         if printed:
             ff = pr.flat_face(m.vertices, m.faces, key=keys[n])
             wt = pr.wall_thickness(m.vertices, m.faces, min_area_mm2=cfg.wall_min_area_mm2,

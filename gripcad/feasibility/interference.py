@@ -179,6 +179,7 @@ class InterferenceEngine:
         self._geo = [geo[p] for p in self.parts]
         self._objs: list = [None] * len(self._geo)  # fcl.CollisionObject per instance, made on first use
         self._at: list = [None] * len(self._objs)  # (id(poses), k) each fcl object is placed at
+        self._dist_req = fcl.DistanceRequest(enable_nearest_points=True)  # read-only: one for every query
         self.corners = np.stack([g.corners for g in self._geo])  # (I, 8, 3)
 
     def _obj(self, i: int):
@@ -200,8 +201,8 @@ class InterferenceEngine:
 
     def _distance_placed(self, i: int, j: int) -> tuple[float, np.ndarray]:
         fcl = self._fcl
-        res = fcl.DistanceResult()
-        d = fcl.distance(self._objs[i], self._objs[j], fcl.DistanceRequest(enable_nearest_points=True), res)
+        res = fcl.DistanceResult()  # fresh: fcl.distance keeps the smaller of its and the new distance
+        d = fcl.distance(self._objs[i], self._objs[j], self._dist_req, res)
         return float(d), 0.5 * (np.asarray(res.nearest_points[0]) + np.asarray(res.nearest_points[1]))
 
     def intersection(self, i: int, j: int, Ti: np.ndarray, Tj: np.ndarray) -> tuple[float, np.ndarray]:
@@ -306,26 +307,32 @@ class InterferenceEngine:
         # sees its poses in increasing order, so the Lipschitz skip and every result are those of a pair loop
         near_p, near_k = np.nonzero(near)
         order = np.lexsort((near_p, near_k))
-        free_until = np.full(P, -np.inf)  # Lipschitz skip: distance d at cum c => free while cum < c + d - margin
+        # Lipschitz skip: distance d at cum c => free while cum < c + d - margin (Python floats: this loop is
+        # the per-query overhead, so it reads lists, not numpy scalars)
+        free_until = [-np.inf] * P
         hit_lists: list[list[int]] = [[] for _ in range(P)]
         clear_of = [pr.clearance for pr in pairs]
         objs, at, Tr = self._objs, self._at, fcl.Transform
-        ia_l, ib_l, cum_l = ia.tolist(), ib.tolist(), cum.tolist()
+        ia_l, ib_l, cum_l, contain_l = ia.tolist(), ib.tolist(), cum.tolist(), contain.tolist()
+        rot, trans = poses[..., :3, :3], poses[..., :3, 3]
+        collide = fcl.collide
+        res_c = fcl.CollisionResult()  # only collide's return value is read; its contact list may grow
         for p, k in zip(near_p[order].tolist(), near_k[order].tolist(), strict=True):
             c_pk = cum_l[p][k]
             if c_pk < free_until[p]:
                 continue
             i, j = ia_l[p], ib_l[p]
-            for r in (i, j):
-                if at[r] != k:
-                    o = objs[r] if objs[r] is not None else self._obj(r)
-                    o.setTransform(Tr(poses[r, k, :3, :3], poses[r, k, :3, 3]))
-                    at[r] = k
+            if at[i] != k:
+                (objs[i] if objs[i] is not None else self._obj(i)).setTransform(Tr(rot[i, k], trans[i, k]))
+                at[i] = k
+            if at[j] != k:
+                (objs[j] if objs[j] is not None else self._obj(j)).setTransform(Tr(rot[j, k], trans[j, k]))
+                at[j] = k
             n_fcl += 1
             if clear_of[p]:
                 # one distance query answers both: 0 means touching or overlapping (manifold3d decides)
                 d, pt = self._distance_placed(i, j)
-                if d <= 0.0 or contain[p, k]:
+                if d <= 0.0 or contain_l[p][k]:
                     hit_lists[p].append(k)
                     if worst[p] < 0:  # where they touch, until a volume says where they overlap
                         where[p], worst[p] = pt, k
@@ -336,8 +343,10 @@ class InterferenceEngine:
                         where[p], worst[p] = pt, k
                 if np.isfinite(c_pk):
                     free_until[p] = c_pk + d - clearance_mm
-            elif fcl.collide(objs[i], objs[j], req, fcl.CollisionResult()) > 0 or contain[p, k]:
+            elif collide(objs[i], objs[j], req, res_c) > 0 or contain_l[p][k]:
                 hit_lists[p].append(k)
+                if len(res_c.contacts) > 64:
+                    res_c = fcl.CollisionResult()
         self._at = [None] * len(self._objs)  # placements above are keyed by pose index of THIS sweep only
         for p in range(P):
             hits = hit_lists[p]

@@ -48,6 +48,17 @@ def _face_geometry(vertices, faces):
     return area, normals, centroids
 
 
+_LAST_FACE_GEOMETRY: list = [None, None]  # [geometry key, (area, normals, centroids)] of the last part measured
+
+
+def _face_geometry_of(key: str, v: np.ndarray, f: np.ndarray):
+    """:func:`_face_geometry` of the part with geometry hash ``key``, computed once for both of its measures
+    (flat face, then wall thickness, are asked for the same part one after the other)."""
+    if _LAST_FACE_GEOMETRY[0] != key:
+        _LAST_FACE_GEOMETRY[:] = [key, _face_geometry(v, f)]
+    return _LAST_FACE_GEOMETRY[1]
+
+
 def _stratified(area: np.ndarray, k: int) -> np.ndarray:
     """Deterministic area-stratified sample of k face indices (quantiles of the cumulative area)."""
     if area.size <= k:
@@ -125,7 +136,7 @@ def wall_thickness(vertices: np.ndarray, faces: np.ndarray, *, min_area_mm2: flo
         return hit
     v = np.asarray(vertices, dtype=np.float64)
     f = np.asarray(faces, dtype=np.int64)
-    area, normals, centroids = _face_geometry(v, f)
+    area, normals, centroids = _face_geometry_of(ck[0], v, f)
     idx = _stratified(area, max_rays)
     idx = idx[area[idx] > 0]
     weight = area[idx] if idx.size == area.size else np.full(idx.size, area.sum() / max(idx.size, 1))
@@ -182,7 +193,7 @@ def flat_face(vertices: np.ndarray, faces: np.ndarray, *, key: str | None = None
         return hit
     v = np.asarray(vertices, dtype=np.float64)
     f = np.asarray(faces, dtype=np.int64)
-    area, normals, centroids = _face_geometry(v, f)
+    area, normals, centroids = _face_geometry_of(ck[0], v, f)
     good = area > 0
     n_q = np.round(normals[good] * 1e3).astype(np.int64)
     d = np.einsum("ij,ij->i", normals[good], centroids[good])
