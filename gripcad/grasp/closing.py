@@ -188,8 +188,10 @@ class ClosingModel:
     """Everything the closing kernel needs for one design, flattened for numba.
 
     Instances are numbered 0..I-1 (``names``). Finger instances carry pose tables on the angle grid:
-    ``p1`` (I, J+1, 3, 4) parallel mode at q = j dq; ``p2`` (I, J+1, K+1, 3, 4) encompassing mode with the spring
-    frozen at j dq and the driver at (j + k) dq. Static instances have ``p0`` (I, 3, 4). NaN = no loop closure.
+    ``p1`` (I, J+1, 3, 4) parallel mode at q = j dq; ``p2`` (I_f, J+1, K+1, 3, 4) encompassing mode with the
+    spring frozen at j dq and the driver at (j + k) dq, one row per *finger* instance only: instance i's row is
+    ``p2_row[i]`` (-1 for a static instance, which has no row). Static instances have ``p0`` (I, 3, 4).
+    NaN = no loop closure.
     """
 
     names: tuple[str, ...]
@@ -221,6 +223,8 @@ class ClosingModel:
     k_max: np.ndarray         # (F, J+1) last valid phase-2 k per finger and spring index
     has_proximal: np.ndarray  # (F,) bool
     palm_z: float             # mm: highest point of the static parts along +z (the palm surface)
+    p2_row: np.ndarray        # (I,) int64 row of p2 per instance, -1 static
+    all_rows: np.ndarray      # (I,) int64 0..I-1 (the rows of p1)
 
 
 _PROBES: dict[tuple, Probe] = {}
@@ -305,10 +309,11 @@ def build_model(kin, part_meshes: dict, config) -> ClosingModel:
     role[finger < 0] = 0
     p0 = np.full((n_i, 3, 4), np.nan)
     p1 = np.full((n_i, J + 1, 3, 4), np.nan)
-    # every finger row of p2 is written below (valid states) or set NaN (over states); only the rows of static
-    # instances (never read) need the NaN fill, which saves filling the large table twice
-    p2 = np.empty((n_i, J + 1, K + 1, 3, 4))
-    p2[finger < 0] = np.nan
+    # p2 holds the finger instances only (static ones have no phase-2 motion; ~2/3 of a 28-instance table);
+    # every row is written below (valid states) or set NaN (over states)
+    p2_row = np.full(n_i, -1, dtype=np.int64)
+    p2_row[finger >= 0] = np.arange(int((finger >= 0).sum()))
+    p2 = np.empty((int((finger >= 0).sum()), J + 1, K + 1, 3, 4))
     q1 = np.arange(J + 1) * dq
     qs2 = np.repeat(q1, K + 1)
     qd2 = qs2 + np.tile(np.arange(K + 1) * dq, J + 1)
@@ -323,11 +328,11 @@ def build_model(kin, part_meshes: dict, config) -> ClosingModel:
                 continue
             p1[ii] = np.asarray(t1[inst.name])[:, :3, :]
             if K > 0:
-                flat = p2[ii].reshape((J + 1) * (K + 1), 3, 4)  # a view
+                flat = p2[p2_row[ii]].reshape((J + 1) * (K + 1), 3, 4)  # a view
                 flat[keep] = np.asarray(t2[inst.name])[:, :3, :]
                 flat[over] = np.nan
             else:
-                p2[ii, :, 0] = p1[ii]
+                p2[p2_row[ii], :, 0] = p1[ii]
             has_prox[fi] |= role[ii] == ROLE_CODES["proximal"]
     for ii, inst in enumerate(insts):
         if inst.finger is None:
@@ -359,7 +364,7 @@ def build_model(kin, part_meshes: dict, config) -> ClosingModel:
         if finger[ii] >= 0:
             hv = _box_corners(pr.vertices)
             speed1[ii] = _speed(p1[ii][None], hv, dq)
-            speed2[ii] = _speed(p2[ii], hv, dq) if K > 0 else 0.0
+            speed2[ii] = _speed(p2[p2_row[ii]], hv, dq) if K > 0 else 0.0
     # 5 % margin over the finite-difference speed (the grid is fine, the chords are nearly arcs)
     speed1 = 1.05 * speed1 + 1e-6
     speed2 = 1.05 * speed2 + 1e-6
@@ -372,7 +377,7 @@ def build_model(kin, part_meshes: dict, config) -> ClosingModel:
         j_max[fi] = (bad[0] - 1) if bad.size else J
         bad2 = np.zeros((J + 1, K + 1), dtype=np.bool_)
         for ii in np.flatnonzero(sel):
-            _mark_nonfinite(p2[ii], bad2)  # (J+1, K+1): some entry of some instance's pose is not finite
+            _mark_nonfinite(p2[p2_row[ii]], bad2)  # (J+1, K+1): some entry of some instance's pose is not finite
         k_max[fi] = np.where(bad2.any(axis=1), bad2.argmax(axis=1) - 1, K)
     is_palm = finger < 0
     palm_z = max((float((np.asarray(part_meshes[i.part].vertices) @ p0[ii, 2, :3]).max() + p0[ii, 2, 3])
@@ -382,7 +387,7 @@ def build_model(kin, part_meshes: dict, config) -> ClosingModel:
                         np.array(icl, dtype=np.int64), np.concatenate(ss), np.concatenate(se), np.vstack(sc),
                         np.concatenate(sr), np.array(isc, dtype=np.int64), np.array([pr.centre for pr in probes]),
                         np.array([pr.radius for pr in probes]), p0, p1, p2, speed1, speed2, dq, j_max, k_max,
-                        has_prox, palm_z)
+                        has_prox, palm_z, p2_row, np.arange(n_i, dtype=np.int64))
 
 
 def palm_offset(model: ClosingModel) -> np.ndarray:
@@ -451,9 +456,9 @@ def close(model: ClosingModel, sdf, poses: np.ndarray, tol_mm: float, min_step_g
     js = np.zeros((n, nf), dtype=np.int64)
     jd = np.zeros((n, nf), dtype=np.int64)
     counter = np.zeros(1, dtype=np.int64)
-    _close_all(*_kernel_args(model, sdf), model.role, model.finger, model.p1, model.p2, model.speed1,
-               model.speed2, model.dq, model.j_max, model.k_max, np.ascontiguousarray(poses[:, :3, :]),
-               float(tol_mm), mode, js, jd, counter, max(1, int(min_step_grid)))
+    _close_all(*_kernel_args(model, sdf), model.role, model.finger, model.p1, model.p2, model.all_rows,
+               model.p2_row, model.speed1, model.speed2, model.dq, model.j_max, model.k_max,
+               np.ascontiguousarray(poses[:, :3, :]), float(tol_mm), mode, js, jd, counter, max(1, int(min_step_grid)))
     return ClosingResult(mode, js, jd, model.dq, int(counter[0]))
 
 
@@ -574,7 +579,7 @@ def _standoff(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, is
 
 @nb.njit(cache=True, fastmath=_FM)
 def _probe_state(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc,
-                 role, finger, f, tab, speed, pose, tol,
+                 role, finger, f, tab, rows, speed, pose, tol,
                  skip_proximal, m, flags, j, dq, last_d, last_j):
     """Clearance-based step (rad, 0 = contact) at grid state j; flags[role] set for touching roles.
 
@@ -593,7 +598,7 @@ def _probe_state(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr,
                     if st < step:
                         step = st
                 continue
-        _compose(pose, tab[i], m)
+        _compose(pose, tab[rows[i]], m)
         d = _inst_clearance(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc, i, m, tol)
         last_d[i] = d
         last_j[i] = j
@@ -609,9 +614,10 @@ def _probe_state(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr,
 
 @nb.njit(cache=True, fastmath=_FM)
 def _march(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc,
-           role, finger, f, table, speed, dq, jmax, pose, tol,
+           role, finger, f, table, rows, speed, dq, jmax, pose, tol,
            skip_proximal, m, flags, counter, min_adv, last_d, last_j, hit_flags):
-    """First contact index along a pose table (n_inst, jmax+1.., 3, 4); returns (index, hit).
+    """First contact index along a pose table (rows, jmax+1.., 3, 4); returns (index, hit). Instance i's poses
+    are table[rows[i]] (only finger f's instances are looked up).
 
     last_d/last_j: per-instance clearance cache (see _probe_state), indices on this table; -1 = unknown."""
     j = 0
@@ -619,7 +625,7 @@ def _march(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc,
     while True:
         counter[0] += 1
         st = _probe_state(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc,
-                          role, finger, f, table[:, j], speed,
+                          role, finger, f, table[:, j], rows, speed,
                           pose, tol, skip_proximal, m, flags, j, dq, last_d, last_j)
         if st == 0.0:
             hit_flags[:] = flags
@@ -639,7 +645,7 @@ def _march(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc,
             mid = (lo + hi) // 2
             counter[0] += 1
             st = _probe_state(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc,
-                              role, finger, f, table[:, mid],
+                              role, finger, f, table[:, mid], rows,
                               speed, pose, tol, skip_proximal, m, flags, mid, dq, last_d, last_j)
             if st == 0.0:
                 hi = mid
@@ -653,7 +659,7 @@ def _march(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc,
 
 @nb.njit(cache=True, fastmath=_FM)
 def _close_all(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc,
-               role, finger, p1, p2, speed1, speed2, dq, j_max,
+               role, finger, p1, p2, all_rows, p2_row, speed1, speed2, dq, j_max,
                k_max, poses, tol, mode, js, jd, counter, min_adv):
     m = np.empty((3, 4))
     flags = np.zeros(4, dtype=np.bool_)
@@ -666,7 +672,7 @@ def _close_all(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, i
         for f in range(nf):
             last_j[:] = -1
             j, hit = _march(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc,
-                            role, finger, f, p1, speed1, dq,
+                            role, finger, f, p1, all_rows, speed1, dq,
                             j_max[f], pose, tol, False, m, flags, counter, min_adv, last_d, last_j, hit_flags)
             js[s, f] = j
             jd[s, f] = j
@@ -684,12 +690,12 @@ def _close_all(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, i
             kmax = k_max[f, j]
             if kmax <= 0:
                 continue
-            # phase 2 starts at the phase-1 contact pose (p2[:, j, 0] == p1[:, j]): carry the clearance bounds over
+            # phase 2 starts at the phase-1 contact pose (p2[p2_row[i], j, 0] == p1[i, j]): carry the bounds over
             for i in range(role.shape[0]):
                 if last_j[i] >= 0:
                     last_d[i] -= speed1[i] * abs(j - last_j[i]) * dq
                     last_j[i] = 0
             k, hit2 = _march(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc,
-                             role, finger, f, p2[:, j], speed2, dq,
+                             role, finger, f, p2[:, j], p2_row, speed2, dq,
                              kmax, pose, tol, True, m, flags, counter, min_adv, last_d, last_j, hit_flags)
             jd[s, f] = j + k  # a distal or drive contact (or the curl limit) stops it; it stays encompassing

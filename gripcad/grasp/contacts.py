@@ -53,8 +53,8 @@ def collect(model, sdf, poses: np.ndarray, result, *, tol_mm: float, max_per_lin
         pts = np.empty((buf_cap, 3))
         dep = np.empty(buf_cap)
         ins = np.empty(buf_cap, dtype=np.int64)
-        total = _collect(*args, model.finger, use, model.p0, model.p2, result.j_spring, result.j_driver, tf,
-                         float(tol_mm), int(max_per_link), pts, dep, ins, counts)
+        total = _collect(*args, model.finger, use, model.p0, model.p2, model.p2_row, result.j_spring,
+                         result.j_driver, tf, float(tol_mm), int(max_per_link), pts, dep, ins, counts)
         if total <= buf_cap:
             break
         buf_cap = total
@@ -66,8 +66,8 @@ def collect(model, sdf, poses: np.ndarray, result, *, tol_mm: float, max_per_lin
 
 
 @nb.njit(cache=True, fastmath=_FM)
-def _collect(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc, finger, use, p0, p2, js, jd, poses,
-             tol, kmax, out_p, out_d, out_i, counts):
+def _collect(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc, finger, use, p0, p2, p2_row, js, jd,
+             poses, tol, kmax, out_p, out_d, out_i, counts):
     m = np.empty((3, 4))
     total = 0
     cap = out_p.shape[0]
@@ -83,7 +83,7 @@ def _collect(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc
             if f < 0:
                 _compose(poses[s], p0[i], m)
             else:
-                _compose(poses[s], p2[i, js[s, f], jd[s, f] - js[s, f]], m)
+                _compose(poses[s], p2[p2_row[i], js[s, f], jd[s, f] - js[s, f]], m)
             if not np.isfinite(m[0, 0]):
                 continue
             if _sdf_tf(vals, org, h, m, ic[i]) - ir[i] > tol:
