@@ -275,19 +275,29 @@ def _mark_nonfinite(table, bad):
 
 @nb.njit(cache=True)
 def _speed_nb(tables, verts):
+    """max over rows r, states j, verts v of |x(r, j+1, v) - x(r, j, v)|: every state's verts are transformed
+    once (strict IEEE, the same expression per coordinate as a per-pair transform, so the same bits)."""
     best = 0.0
+    n_s = tables.shape[1]
+    nv = verts.shape[0]
+    x = np.empty((n_s, nv, 3))
+    fin = np.empty(n_s, dtype=np.bool_)
     for r in range(tables.shape[0]):
-        for j in range(tables.shape[1] - 1):
+        for j in range(n_s):
             a = tables[r, j]
-            b = tables[r, j + 1]
-            if not (np.isfinite(a[0, 0]) and np.isfinite(b[0, 0])):
+            fin[j] = np.isfinite(a[0, 0])
+            if not fin[j]:
                 continue
-            for v in range(verts.shape[0]):
+            for v in range(nv):
+                for i in range(3):
+                    x[j, v, i] = a[i, 0] * verts[v, 0] + a[i, 1] * verts[v, 1] + a[i, 2] * verts[v, 2] + a[i, 3]
+        for j in range(n_s - 1):
+            if not (fin[j] and fin[j + 1]):
+                continue
+            for v in range(nv):
                 d2 = 0.0
                 for i in range(3):
-                    xa = a[i, 0] * verts[v, 0] + a[i, 1] * verts[v, 1] + a[i, 2] * verts[v, 2] + a[i, 3]
-                    xb = b[i, 0] * verts[v, 0] + b[i, 1] * verts[v, 1] + b[i, 2] * verts[v, 2] + b[i, 3]
-                    d2 += (xb - xa) ** 2
+                    d2 += (x[j + 1, v, i] - x[j, v, i]) ** 2
                 if d2 > best:
                     best = d2
     return np.sqrt(best)

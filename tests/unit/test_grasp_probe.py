@@ -70,3 +70,27 @@ def test_chunk_sizes_do_not_change_the_selection(n, rate, monkeypatch):
     want = np.flatnonzero(accept)[:n]
     assert np.array_equal(idx, want)
     assert drawn == want[-1] + 1
+
+
+def test_speed_equals_the_per_pair_displacement_bit_for_bit():
+    """_speed (each state's corners transformed once) equals the max corner displacement over consecutive
+    finite states computed pair by pair in numpy (same IEEE expression), NaN states skipped, including a row
+    whose NaN tail starts mid-table."""
+    rng = np.random.default_rng(7)
+    tables = rng.normal(size=(3, 40, 3, 4)) * 20.0
+    tables[1, 25:] = np.nan
+    tables[2, 10, 1, 2] = np.nan  # a NaN away from [0, 0]: its pairs give NaN distances, never the max
+    verts = rng.uniform(-30.0, 30.0, size=(8, 3))
+    a, b = tables[:, :-1], tables[:, 1:]
+
+    def tf(t):
+        return np.stack([t[..., i, 0, None] * verts[:, 0] + t[..., i, 1, None] * verts[:, 1]
+                         + t[..., i, 2, None] * verts[:, 2] + t[..., i, 3, None] for i in range(3)], axis=-1)
+
+    d = tf(b) - tf(a)                                   # (3, 39, 8, 3)
+    d2 = d[..., 0] ** 2 + d[..., 1] ** 2 + d[..., 2] ** 2
+    ok = np.isfinite(a[..., 0, 0]) & np.isfinite(b[..., 0, 0])
+    d2 = np.where(ok[..., None] & ~np.isnan(d2), d2, 0.0)
+    want = np.sqrt(d2.max()) / 0.01
+    assert closing._speed(tables, verts, 0.01) == want
+    assert closing._speed(tables[1:2, :26], verts, 0.01) == np.sqrt(d2[1, :25].max()) / 0.01
