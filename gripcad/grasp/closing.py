@@ -564,15 +564,19 @@ def _open_min(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, is
 def _standoff(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc, p0, poses, stop, max_mm, out):
     m = np.empty((3, 4))
     t = np.empty((3, 4))
+    # one move-to-front state per kind of test (at the point, fully retreated, bisection): a different instance
+    # tends to penetrate first in each; the order only changes the work, never a verdict (any instance < stop)
     first = np.zeros(1, dtype=np.int64)
+    first0 = np.zeros(1, dtype=np.int64)
+    first_max = np.zeros(1, dtype=np.int64)
     for s in range(poses.shape[0]):
         pose = poses[s]
         if _open_min(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc,
-                     p0, pose, 0.0, stop, m, t, first) >= stop:
+                     p0, pose, 0.0, stop, m, t, first0) >= stop:
             out[s] = 0.0
             continue
         if _open_min(vals, org, h, pts, cs, ce, cc, cr, icl, ic, ir, ss, se, sc, sr, isc,
-                     p0, pose, max_mm, stop, m, t, first) < stop:
+                     p0, pose, max_mm, stop, m, t, first_max) < stop:
             out[s] = np.inf
             continue
         lo = 0.0

@@ -286,3 +286,22 @@ def test_edge_probes_lie_on_the_convex_creases_only():
     assert not inner.any()
     assert np.any(np.all(np.isclose(el[:, :2], [20.0, 0.0], atol=1e-9), axis=1))  # a convex vertical edge is
     assert len(closing._edge_samples(v, f, 0.0)) == 0
+
+
+def test_standoff_does_not_depend_on_the_batch_order(sphere):
+    """The move-to-front states carried across samples only reorder work: every sample's standoff equals the
+    one computed alone, and a reversed batch gives the reversed answer (zeros, finite retreats and infs)."""
+    obj, grid = sphere
+    kin = FakeKinematics(adaptive=True)
+    model = closing.build_model(kin, kin.parts(), CFG)
+    pool = sampling.grasp_set(obj, 300, seed=3)
+    poses = pool.poses @ closing.palm_offset(model)
+    # push the palm up to 20 mm into the sphere along the approach: no retreat, a retreat, or none within 12 mm
+    poses[:, :3, 3] += np.random.default_rng(4).uniform(-2.0, 20.0, len(poses))[:, None] * poses[:, :3, 2]
+    allowed, max_mm = CFG.open_penetration_mm, 12.0
+    batch = closing.standoff(model, grid, poses, allowed, max_mm)
+    alone = np.array([closing.standoff(model, grid, poses[i:i + 1], allowed, max_mm)[0] for i in range(len(poses))])
+    rev = closing.standoff(model, grid, poses[::-1], allowed, max_mm)[::-1]
+    assert np.array_equal(batch, alone) and np.array_equal(batch, rev)
+    fin = np.isfinite(batch)
+    assert (batch == 0).any() and (fin & (batch > 0)).any() and (~fin).any()  # all three outcomes occur
