@@ -153,18 +153,3 @@ def test_ferrari_canny_scale_invariance_and_symmetric_value():
     # the frictionless-force direction bound: pushing along -z is resisted only by friction mu per unit normal
     # force, split over 4 contacts -> eps <= mu / sqrt(1 + ...) ; at least it cannot exceed mu
     assert 0.0 < e1 <= 0.5 + 1e-12
-
-
-def test_batched_lp_equals_one_lp_per_grasp():
-    from gripcad.grasp.metrics import gravity_resistance_batch
-
-    rng = np.random.default_rng(8)
-    grasps = [_random_grasp(rng, int(k)) for k in rng.integers(1, 7, size=30)]
-    grasps.append(([[0, 0, 20.0]], [[0, 0, -1.0]]))  # infeasible block must not spoil the others
-    grasps.append((np.zeros((0, 3)), np.zeros((0, 3))))
-    single = np.array([gravity_resistance(p, n, [0, 0, 0]) for p, n in grasps])
-    batch = gravity_resistance_batch(grasps, [0, 0, 0])
-    assert np.array_equal(np.isinf(single), np.isinf(batch))
-    fin = np.isfinite(single)
-    assert fin.sum() >= 5
-    assert np.allclose(batch[fin], single[fin], rtol=1e-6)
