@@ -27,3 +27,21 @@ def egad_dir() -> Path:
 def _isolated_cache(tmp_path_factory, monkeypatch):
     """Every test gets its own XDG cache so no test reads or writes the user's ~/.cache."""
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path_factory.mktemp("xdg-cache")))
+
+
+def _random_rigid(rng, spread_mm: float):
+    """A random proper rigid transform (4, 4): rotation from the QR of a Gaussian matrix (det fixed to +1),
+    translation uniform in [-spread_mm, spread_mm]^3. Draws rng.normal(3x3) then rng.uniform(3)."""
+    import numpy as np
+
+    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    q[:, 0] *= np.sign(np.linalg.det(q))
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = q, rng.uniform(-spread_mm, spread_mm, 3)
+    return T
+
+
+@pytest.fixture
+def random_rigid():
+    """``random_rigid(rng, spread_mm)`` -> (4, 4) random proper rigid transform, for invariance tests."""
+    return _random_rigid

@@ -102,13 +102,10 @@ def test_parts_larger_than_the_bed(tpl, baseline):
                                     abs=1e-6)
 
 
-def test_checks_invariant_under_rigid_transform_of_the_assembly(tpl, baseline):
+def test_checks_invariant_under_rigid_transform_of_the_assembly(tpl, baseline, random_rigid):
     p, build, meshes, ev = baseline
     rng = np.random.default_rng(5)
-    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
-    q[:, 0] *= np.sign(np.linalg.det(q))
-    T = np.eye(4)
-    T[:3, :3], T[:3, 3] = q, rng.uniform(-500.0, 500.0, 3)
+    T = random_rigid(rng, 500.0)
     moved = evaluate_full(tpl, p, full=True, world=T, build=build, meshes=meshes).report
     for a, b in zip(ev.report.checks, moved.checks, strict=True):
         assert a.passed == b.passed, a.name

@@ -167,14 +167,11 @@ def test_cheap_failure_skips_expensive_checks():
     assert rep.reason is FailureReason.WALL_TOO_THIN
 
 
-def test_rigid_transform_of_whole_assembly_changes_nothing():
+def test_rigid_transform_of_whole_assembly_changes_nothing(random_rigid):
     rng = np.random.default_rng(11)
     p = dataclasses.replace(ToyParams(), knuckle_mm=5.0)
     base = run(p, CFG, full=True).report
-    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
-    q[:, 0] *= np.sign(np.linalg.det(q))
-    T = np.eye(4)
-    T[:3, :3], T[:3, 3] = q, rng.uniform(-300, 300, 3)
+    T = random_rigid(rng, 300)
     moved = run(p, CFG, full=True, world=T).report
     for a, b in zip(base.checks, moved.checks, strict=True):
         assert a.passed == b.passed, a.name

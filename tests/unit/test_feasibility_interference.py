@@ -20,16 +20,6 @@ def _box(*ext):
     return b.vertices, b.faces
 
 
-def _rigid(rng):
-    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
-    if np.linalg.det(q) < 0:
-        q[:, 0] *= -1
-    T = np.eye(4)
-    T[:3, :3] = q
-    T[:3, 3] = rng.uniform(-200, 200, 3)
-    return T
-
-
 @pytest.fixture(scope="module")
 def engine():
     parts = {"big": _box(10.0, 10.0, 10.0), "small": _box(2.0, 2.0, 2.0)}
@@ -68,13 +58,13 @@ def test_clearance_of_separate_parts(engine):
     assert math.isinf(r2.min_clearance_mm[0])
 
 
-def test_sweep_invariant_under_rigid_transform(engine):
+def test_sweep_invariant_under_rigid_transform(engine, random_rigid):
     rng = np.random.default_rng(7)
     P = _poses(np.linspace(14.0, 3.0, 9), x_s=4.5)
     pairs = (PairSpec(0, 1, True), PairSpec(0, 2, True), PairSpec(1, 2, True))
     r0 = engine.sweep(P, pairs, clearance_mm=1.0, volume_tol_mm3=0.5)
     for _ in range(3):
-        T = _rigid(rng)
+        T = random_rigid(rng, 200)
         r1 = engine.sweep(np.einsum("ab,imbc->imac", T, P), pairs, clearance_mm=1.0, volume_tol_mm3=0.5)
         np.testing.assert_allclose(r1.max_volume_mm3, r0.max_volume_mm3, rtol=1e-4, atol=1e-3)
         np.testing.assert_array_equal(r1.first_hit, r0.first_hit)
@@ -118,7 +108,7 @@ def test_penalty_zero_iff_pass_and_monotone():
                           reason=FailureReason.PART_CLEARANCE).passed
 
 
-def test_relative_step_bounds_corner_motion_and_is_exact_for_a_turning_pin():
+def test_relative_step_bounds_corner_motion_and_is_exact_for_a_turning_pin(random_rigid):
     from gripcad.feasibility.interference import relative_poses, relative_step
 
     rng = np.random.default_rng(2)
@@ -131,7 +121,7 @@ def test_relative_step_bounds_corner_motion_and_is_exact_for_a_turning_pin():
 
     Ta = np.tile(np.eye(4), (1, 2, 1, 1))
     for _ in range(5):
-        Tb = np.stack([np.stack([_rigid(rng), _rigid(rng)])])
+        Tb = np.stack([np.stack([random_rigid(rng, 200), random_rigid(rng, 200)])])
         Tb[0, 1, :3, 3] = Tb[0, 0, :3, 3] + rng.normal(size=3)
         Tb[0, 1, :3, :3] = Tb[0, 0, :3, :3] @ trimesh.transformations.rotation_matrix(
             rng.uniform(0.01, 0.3), rng.normal(size=3))[:3, :3]
@@ -165,7 +155,7 @@ def test_covered_states_are_not_tested_and_the_next_uncovered_one_is(engine):
     assert everything.n_fcl == 0 and everything.first_hit[0] == -1
 
 
-def test_relmotion_kernel_matches_the_numpy_relative_poses_and_steps():
+def test_relmotion_kernel_matches_the_numpy_relative_poses_and_steps(random_rigid):
     """The sweep's numba kernel gives relative_poses + relative_step of the gathered pairs: rotations and
     translations to 1e-12, steps to the rounding of arccos near 1 (1e-6 mm), NaN for unreachable states."""
     from gripcad.feasibility.interference import relative_poses, relative_step
@@ -175,7 +165,7 @@ def test_relmotion_kernel_matches_the_numpy_relative_poses_and_steps():
     n_inst, m = 5, 40
     poses = np.empty((n_inst, m, 4, 4))
     for i in range(n_inst):
-        base = _rigid(rng)
+        base = random_rigid(rng, 200)
         for k in range(m):  # smooth motion: a turn about a random axis plus a drift
             T = trimesh.transformations.rotation_matrix(0.02 * k * (i + 1), rng.normal(size=3) if k == 0 else
                                                         [1, i, 2])
@@ -196,7 +186,7 @@ def test_relmotion_kernel_matches_the_numpy_relative_poses_and_steps():
     assert relative_motion(poses, ia, ib, ctr, None)[2] is None
 
 
-def test_box_overlap_kernel_matches_box_gap_both_ways():
+def test_box_overlap_kernel_matches_box_gap_both_ways(random_rigid):
     """The sweep's numba box test gives the verdicts of interference._box_gap a-in-b and b-in-a, including
     containment, on random boxes at random rigid placements (some nested, some near the margin)."""
     from gripcad.feasibility.interference import _box_gap
@@ -213,7 +203,7 @@ def test_box_overlap_kernel_matches_box_gap_both_ways():
     poses = np.empty((n_inst, m, 4, 4))
     for i in range(n_inst):
         for k in range(m):
-            poses[i, k] = _rigid(rng)
+            poses[i, k] = random_rigid(rng, 200)
             poses[i, k, :3, 3] *= 0.15
     poses[1] = poses[0]
     ia, ib = np.triu_indices(n_inst, 1)

@@ -10,16 +10,6 @@ from gripcad.feasibility import printability as pr
 from gripcad.feasibility import validity as va
 
 
-def _rigid(rng):
-    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
-    if np.linalg.det(q) < 0:
-        q[:, 0] *= -1
-    T = np.eye(4)
-    T[:3, :3] = q
-    T[:3, 3] = rng.uniform(-100, 100, 3)
-    return T
-
-
 def test_box_is_valid_and_volume_exact():
     b = trimesh.creation.box((20.0, 10.0, 4.0))
     mv = va.mesh_validity(b.vertices, b.faces)
@@ -58,12 +48,12 @@ def test_thin_ring_round_a_hole_is_measured():
     assert 0.38 < w.min_wall_mm < 0.45
 
 
-def test_wall_and_flat_face_invariant_under_rigid_transform():
+def test_wall_and_flat_face_invariant_under_rigid_transform(random_rigid):
     rng = np.random.default_rng(3)
     b = trimesh.creation.box((40.0, 8.0, 2.0))
     w0, f0 = pr.wall_thickness(b.vertices, b.faces), pr.flat_face(b.vertices, b.faces)
     for _ in range(3):
-        T = _rigid(rng)
+        T = random_rigid(rng, 100)
         v = b.vertices @ T[:3, :3].T + T[:3, 3]
         w1, f1 = pr.wall_thickness(v, b.faces), pr.flat_face(v, b.faces)
         assert w1.min_wall_mm == pytest.approx(w0.min_wall_mm, abs=1e-3)
@@ -111,7 +101,7 @@ def _ring_mesh():
 
 
 @pytest.mark.parametrize("which", ["ring", "sphere", "box_with_sliver_and_spare_vertex"])
-def test_first_hits_is_trimesh_embree_intersects_id_bit_for_bit(which):
+def test_first_hits_is_trimesh_embree_intersects_id_bit_for_bit(which, random_rigid):
     rng = np.random.default_rng(7)
     if which == "ring":
         v, f = _ring_mesh()
@@ -123,7 +113,7 @@ def test_first_hits_is_trimesh_embree_intersects_id_bit_for_bit(which):
         # an unreferenced far vertex (Embree's origin moves, trimesh's scale ignores it) and a zero-area face
         v = np.vstack([b.vertices, [[500.0, 500.0, 500.0]]])
         f = np.vstack([b.faces, [[0, 0, 1]]])
-    v = v @ _rigid(rng)[:3, :3].T
+    v = v @ random_rigid(rng, 100)[:3, :3].T
     f = np.asarray(f, np.int64)
     area, normals, cent = pr._face_geometry(v, f)
     ok = area > 0

@@ -13,14 +13,6 @@ import trimesh
 from gripcad.feasibility import pinfit
 
 
-def _rigid(rng):
-    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
-    q[:, 0] *= np.sign(np.linalg.det(q))
-    T = np.eye(4)
-    T[:3, :3], T[:3, 3] = q, rng.uniform(-200, 200, 3)
-    return T
-
-
 def _fit(pin, hole, Tp=None, Th=None):
     Tp = np.eye(4) if Tp is None else Tp
     Th = np.eye(4) if Th is None else Th
@@ -51,12 +43,12 @@ def test_chord_allowance_is_the_sagitta_capped_by_the_deflection():
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_gap_is_invariant_to_a_rigid_transform_of_both_parts(seed):
+def test_gap_is_invariant_to_a_rigid_transform_of_both_parts(seed, random_rigid):
     rng = np.random.default_rng(seed)
     off = np.eye(4)
     off[:3, 3] = [0.13, -0.05, 0.0]  # an off-centre pin, so the answer depends on the relative placement
     base, _ = _fit(PIN, HOLE, Tp=off)
-    T = _rigid(rng)
+    T = random_rigid(rng, 200)
     moved, _ = _fit(PIN, HOLE, Tp=T @ off, Th=T)
     assert moved.gap_mm == pytest.approx(base.gap_mm, abs=1e-9)
     assert np.allclose(moved.where_mm, T[:3, :3] @ np.array(base.where_mm) + T[:3, 3], atol=1e-7)
