@@ -75,3 +75,27 @@ def object_options(args) -> ObjectOptions:
             raise UserError(f"{flag} must be a positive number, got {value}")
     return ObjectOptions(egad_dir=args.egad_dir, units=args.object_units, scale=args.object_scale,
                          width_mm=args.object_width_mm, mass_kg=args.object_mass_kg)
+
+
+def add_design_source_options(parser) -> None:
+    """``--template`` and one of ``--preset`` / ``--params``: which design a command works on (build, check)."""
+    parser.add_argument("--template", default="robotiq_like", help="template name or folder (default robotiq_like)")
+    g = parser.add_mutually_exclusive_group()
+    g.add_argument("--preset", default=None, help="a preset of the template (default baseline)")
+    g.add_argument("--params", metavar="FILE.toml", default=None,
+                   help="params file (TOML, keys at top level, on top of the baseline)")
+
+
+def design_source_name(args) -> str:
+    """The design's short name for output folders: the params file's stem, else the preset (default baseline)."""
+    from pathlib import Path
+
+    return Path(args.params).stem if args.params else (args.preset or "baseline")
+
+
+def load_design_source(args):
+    """(template module, Params) for the options of :func:`add_design_source_options`; one-line errors."""
+    from gripcad.templates import load_template, resolve_params
+
+    tpl = load_template(args.template)
+    return tpl, resolve_params(tpl, preset=args.preset, params_file=args.params)

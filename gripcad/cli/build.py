@@ -8,7 +8,14 @@ import shutil
 import tempfile
 from pathlib import Path
 
-from gripcad.cli._common import add_json_flag, info, print_json
+from gripcad.cli._common import (
+    add_design_source_options,
+    add_json_flag,
+    design_source_name,
+    info,
+    load_design_source,
+    print_json,
+)
 from gripcad.errors import UserError
 
 
@@ -20,10 +27,7 @@ def add_parser(subparsers):
     p = subparsers.add_parser("build", help="build a design: one STL per part + a STEP of the assembly",
                               description="Build a template's solids for a preset or a params file and write "
                                           "one binary STL per part (mm) and assembly.step.")
-    p.add_argument("--template", default="robotiq_like", help="template name or folder (default robotiq_like)")
-    g = p.add_mutually_exclusive_group()
-    g.add_argument("--preset", default=None, help="a preset of the template (default baseline)")
-    g.add_argument("--params", metavar="FILE.toml", default=None, help="params file (TOML, keys at top level)")
+    add_design_source_options(p)
     p.add_argument("--out", metavar="DIR", default=None, help="output folder (default out/stl/<name>/)")
     p.add_argument("--fidelity", choices=("print", "optimiser"), default="print",
                    help="print: real gear teeth, fine mesh (default); optimiser: what the optimiser builds")
@@ -33,11 +37,9 @@ def add_parser(subparsers):
 
 def run(args) -> int:
     from gripcad.cad import mesh_parts
-    from gripcad.templates import load_template, resolve_params
 
-    tpl = load_template(args.template)
-    params = resolve_params(tpl, preset=args.preset, params_file=args.params)
-    name = Path(args.params).stem if args.params else (args.preset or "baseline")
+    tpl, params = load_design_source(args)
+    name = design_source_name(args)
     out = Path(args.out) if args.out else Path("out") / "stl" / name
     info(f"building {tpl.NAME} ({name}) at {args.fidelity} fidelity ...", quiet=args.json)
     res = tpl.build(params, fidelity=args.fidelity)

@@ -10,7 +10,14 @@ from __future__ import annotations
 
 import sys
 
-from gripcad.cli._common import add_json_flag, info, print_json
+from gripcad.cli._common import (
+    add_design_source_options,
+    add_json_flag,
+    design_source_name,
+    info,
+    load_design_source,
+    print_json,
+)
 from gripcad.errors import UserError
 
 EXIT_FAILED = 3
@@ -25,10 +32,7 @@ def add_parser(subparsers):
         "check", help="run every feasibility check on a design and write the reviewer's constraint report",
         description="Interference over the whole motion, jaw gap, printability and actuation on the true part "
                     "meshes. Exit 0 when all checks pass, 3 when any fails, 2 for bad input.")
-    p.add_argument("--template", default="robotiq_like", help="template name or folder (default robotiq_like)")
-    g = p.add_mutually_exclusive_group()
-    g.add_argument("--preset", default=None, help="a preset of the template (default baseline)")
-    g.add_argument("--params", default=None, metavar="FILE", help="a params TOML file (on top of the baseline)")
+    add_design_source_options(p)
     p.add_argument("--out", default=None, metavar="DIR",
                    help="folder for constraints.json and constraints.html (default out/stl/check-<name>/, "
                         "<name> = the preset, or the params file's stem; like gripcad build's out/stl/<name>/)")
@@ -45,28 +49,15 @@ def add_parser(subparsers):
 
 
 def _load(args):
-    from gripcad import params as P
-    from gripcad.templates import load_template
-
-    tpl = load_template(args.template)
-    if args.params is not None:
-        params = P.load_toml(tpl.Params, args.params, tpl.PRESETS["baseline"], aliases=getattr(tpl, "ALIASES", {}))
-        label = args.params
-    else:
-        name = args.preset or "baseline"
-        if name not in tpl.PRESETS:
-            raise CheckError(f"unknown preset '{name}' of template {tpl.NAME} (known: {', '.join(tpl.PRESETS)})")
-        params = tpl.PRESETS[name]
-        label = f"preset {name}"
-    return tpl, params, label
+    tpl, params = load_design_source(args)
+    return tpl, params, (args.params if args.params is not None else f"preset {args.preset or 'baseline'}")
 
 
 def default_out(args):
     """``out/stl/check-<name>/`` (relative to the current directory), <name> as ``gripcad build`` names it."""
     from pathlib import Path
 
-    name = Path(args.params).stem if args.params else (args.preset or "baseline")
-    return Path("out") / "stl" / f"check-{name}"
+    return Path("out") / "stl" / f"check-{design_source_name(args)}"
 
 
 def _limits(path):
